@@ -1,0 +1,100 @@
+// The simulated building: floor slabs (levels), ramps between them, walls, boxes and the robots
+// with their routes, read from a world YAML file (format: sim/worlds/README.md). ROS-free.
+#pragma once
+
+#include "multilevel_mapping/common/types.hpp"
+
+#include <string>
+#include <vector>
+
+namespace mlm::sim {
+
+/// A floor slab. Its floor surface lies at `height_m`; the slab fills
+/// [height_m - thickness_m, height_m] over the outline.
+struct LevelSpec {
+  LevelId id = 0;                ///< unique level id
+  double height_m = 0.0;         ///< floor surface height [m]
+  std::vector<Vector2> outline;  ///< simple polygon, CCW or CW, not closed (first != last) [m]
+  double thickness_m = 0.2;      ///< slab thickness [m], > 0
+};
+
+/// A straight ramp from the foot edge (at `from_level`'s height) to the top edge (at
+/// `to_level`'s height); the ramp is a solid wedge standing on the lower of the two heights.
+struct RampSpec {
+  std::string name;      ///< for messages
+  LevelId from_level = 0;  ///< level of the foot edge
+  LevelId to_level = 0;    ///< level of the top edge
+  Vector2 start{0, 0};     ///< centre of the foot edge [m]
+  Vector2 end{0, 0};       ///< centre of the top edge [m]
+  double width_m = 0.0;    ///< width across the ramp [m], > 0
+
+  /// Slope [rad] = atan(|height difference| / |end - start|), given the two heights.
+  double slopeRad(double from_height_m, double to_height_m) const;
+};
+
+/// A polyline of wall boxes standing on a level's floor, centred on the polyline.
+struct WallSpec {
+  LevelId level = 0;            ///< level whose floor the wall stands on
+  double height_m = 2.5;        ///< above that floor [m], > 0
+  double thickness_m = 0.1;     ///< across the polyline [m], > 0
+  std::vector<Vector2> points;  ///< >= 2 points; closed when the last equals the first [m]
+};
+
+/// A box obstacle standing on a level's floor.
+struct BoxSpec {
+  LevelId level = 0;         ///< level whose floor the box stands on
+  Vector2 center{0, 0};      ///< centre of the footprint [m]
+  Vector3 size{0, 0, 0};     ///< extent along its own x, y and z [m], each > 0
+  double yaw_rad = 0.0;      ///< turn of its x axis from the world x axis [rad]
+};
+
+/// Wheel odometry noise of Thrun's sample_motion_model_odometry (variances are
+/// alpha * [rad^2 or m^2] of the increment's parts).
+struct OdometryNoise {
+  double alpha1 = 0.002;   ///< rotation noise from rotation
+  double alpha2 = 0.0002;  ///< rotation noise from translation [rad^2/m^2]
+  double alpha3 = 0.002;   ///< translation noise from translation
+  double alpha4 = 0.0002;  ///< translation noise from rotation [m^2/rad^2]
+};
+
+enum class RobotKind : std::uint8_t { kFollower, kLeader };
+
+/// "follower" or "leader".
+const char* robotKindName(RobotKind kind);
+
+/// One robot and the route it drives.
+struct RobotSpec {
+  std::string name;                    ///< unique robot name
+  RobotKind kind = RobotKind::kFollower;
+  LevelId start_level = 0;             ///< level whose floor (or ramp) it starts on
+  Vector2 start_xy{0, 0};              ///< start position [m]; z comes from the terrain
+  double start_yaw_rad = 0.0;          ///< start heading [rad]
+  double speed_mps = 0.4;              ///< horizontal driving speed [m/s], > 0
+  double turn_rate_radps = 0.6;        ///< turning in place [rad/s], > 0
+  std::vector<Vector2> route;          ///< waypoints driven in order from the start, not empty
+  OdometryNoise odometry_noise;
+};
+
+/// A whole world as loaded and checked by `parseWorld`.
+struct World {
+  std::string name;    ///< world name
+  std::string source;  ///< file (or other source) it came from, for messages
+  std::vector<LevelSpec> levels;
+  std::vector<RampSpec> ramps;
+  std::vector<WallSpec> walls;
+  std::vector<BoxSpec> boxes;
+  std::vector<RobotSpec> robots;
+
+  /// The level with this id; nullptr when there is none.
+  const LevelSpec* findLevel(LevelId id) const;
+};
+
+/// Reads and checks a world file. Throws InputError "<path>: <entry>: <key>: <problem>" (for
+/// example "worlds/a.yaml: ramps[0]: to_level: level 3 does not exist") on a missing file, bad
+/// YAML, a missing or unknown key, or a geometric problem (see sim/worlds/README.md).
+World loadWorld(const std::string& path);
+
+/// As `loadWorld`, from YAML text; `source` names it in messages and in `World::source`.
+World parseWorld(const std::string& yaml, const std::string& source);
+
+}  // namespace mlm::sim

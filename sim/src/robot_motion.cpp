@@ -1,0 +1,127 @@
+#include "multilevel_mapping/sim/robot_motion.hpp"
+
+#include "multilevel_mapping/common/errors.hpp"
+
+#include <stdexcept>
+
+namespace mlm::sim {
+namespace {
+
+// Waypoints closer than this to the robot count as reached.
+constexpr double kReachedM = 1e-9;
+
+}  // namespace
+
+RouteDriver::RouteDriver(const RobotSpec& robot, const World& world, const RayCaster& caster)
+    : robot_(robot), caster_(&caster), xy_(robot.start_xy), yaw_rad_(robot.start_yaw_rad) {
+  const LevelSpec* start_level = world.findLevel(robot.start_level);
+  if (start_level == nullptr) {
+    throw InputError(world.source + ": robot " + robot.name + ": start_level " +
+                     std::to_string(robot.start_level) + " does not exist");
+  }
+  const auto hit = caster.surfaceHit(xy_, start_level->height_m, kStepUpM);
+  if (!hit) {
+    throw InputError(world.source + ": robot " + robot.name + ": no floor or ramp under its start");
+  }
+  z_m_ = hit->point.z();
+  level_ = hit->level;
+  planRoute();
+  placeOnTerrain();
+}
+
+void RouteDriver::planRoute() {
+  Vector2 at = robot_.start_xy;
+  double heading = robot_.start_yaw_rad;
+  for (const Vector2& waypoint : robot_.route) {
+    const Vector2 leg = waypoint - at;
+    if (leg.norm() <= kReachedM) continue;
+    const double error = wrapAngle(std::atan2(leg.y(), leg.x()) - heading);
+    if (std::abs(error) > kHeadingToleranceRad) {
+      total_s_ += std::abs(error) / robot_.turn_rate_radps;
+    }
+    total_s_ += leg.norm() / robot_.speed_mps;
+    length_m_ += leg.norm();
+    heading += error;
+    at = waypoint;
+  }
+}
+
+bool RouteDriver::step(double dt_s) {
+  if (!(dt_s > 0.0)) throw std::invalid_argument("RouteDriver::step: dt_s must be positive");
+  pieces_.clear();
+  double budget_s = dt_s;
+  double driven_m = 0.0;
+  while (budget_s > 1e-12 && !done()) {
+    const Vector2 leg = robot_.route[next_waypoint_] - xy_;
+    const double distance = leg.norm();
+    if (distance <= kReachedM) {
+      ++next_waypoint_;
+      continue;
+    }
+    const double error = wrapAngle(std::atan2(leg.y(), leg.x()) - yaw_rad_);
+    if (std::abs(error) > kHeadingToleranceRad) {
+      const double turn = std::copysign(
+          std::min(std::abs(error), robot_.turn_rate_radps * budget_s), error);
+      yaw_rad_ = wrapAngle(yaw_rad_ + turn);
+      pieces_.push_back({true, turn});
+      budget_s -= std::abs(turn) / robot_.turn_rate_radps;
+      done_s_ += std::abs(turn) / robot_.turn_rate_radps;
+      if (std::abs(turn) == std::abs(error)) yaw_rad_ = std::atan2(leg.y(), leg.x());
+      continue;
+    }
+    // Small residual: steer onto the leg at once, then drive.
+    if (error != 0.0) pieces_.push_back({true, error});
+    yaw_rad_ = std::atan2(leg.y(), leg.x());
+    const double drive = std::min(distance, robot_.speed_mps * budget_s);
+    pieces_.push_back({false, drive});
+    driven_m += drive;
+    budget_s -= drive / robot_.speed_mps;
+    done_s_ += drive / robot_.speed_mps;
+    if (drive >= distance) {
+      xy_ = robot_.route[next_waypoint_];
+      ++next_waypoint_;
+    } else {
+      xy_ += drive / distance * leg;
+    }
+  }
+  const double z_before = z_m_;
+  placeOnTerrain();
+  // Wheel odometry counts the distance along the surface.
+  const double dz = z_m_ - z_before;
+  const double surface_scale = driven_m > 0.0 ? std::hypot(driven_m, dz) / driven_m : 1.0;
+  last_increment_ = Pose2::Identity();
+  for (const Piece& piece : pieces_) {
+    last_increment_ = piece.turn
+                          ? last_increment_ * makePose2(0.0, 0.0, piece.amount)
+                          : last_increment_ * makePose2(piece.amount * surface_scale, 0.0, 0.0);
+  }
+  return done();
+}
+
+void RouteDriver::placeOnTerrain() {
+  const auto centre = caster_->surfaceHit(xy_, z_m_, kStepUpM);
+  if (centre) {  // over a hole the robot keeps its height
+    z_m_ = centre->point.z();
+    level_ = centre->level;
+  }
+  const Vector2 forward(std::cos(yaw_rad_), std::sin(yaw_rad_));
+  const Vector2 left(-forward.y(), forward.x());
+  const auto height = [this](const Vector2& xy) {
+    return caster_->surfaceHeight(xy, z_m_, kStepUpM).value_or(z_m_);
+  };
+  const double ahead = height(xy_ + kContactOffsetM * forward);
+  const double behind = height(xy_ - kContactOffsetM * forward);
+  const double on_left = height(xy_ + kContactOffsetM * left);
+  const double on_right = height(xy_ - kContactOffsetM * left);
+  // Nose up is a negative pitch in Rz(yaw) Ry(pitch) Rx(roll).
+  const double pitch = -std::atan2(ahead - behind, 2.0 * kContactOffsetM);
+  const double roll = std::atan2(on_left - on_right, 2.0 * kContactOffsetM);
+  T_world_base_ = makePose3(Vector3(xy_.x(), xy_.y(), z_m_), roll, pitch, yaw_rad_);
+}
+
+double RouteDriver::routeDoneFraction() const {
+  if (done() || total_s_ <= 0.0) return 1.0;
+  return std::clamp(done_s_ / total_s_, 0.0, 1.0);
+}
+
+}  // namespace mlm::sim

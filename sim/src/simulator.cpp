@@ -1,0 +1,102 @@
+#include "multilevel_mapping/sim/simulator.hpp"
+
+#include "multilevel_mapping/sim/mesh.hpp"
+
+namespace mlm::sim {
+namespace {
+
+enum class Stream : std::uint32_t { kOdometry = 0, kImu = 1, kLidar = 2 };
+
+std::mt19937_64 makeRng(std::uint32_t seed, std::size_t robot, Stream stream) {
+  std::seed_seq sequence{seed, static_cast<std::uint32_t>(robot),
+                         static_cast<std::uint32_t>(stream)};
+  return std::mt19937_64(sequence);
+}
+
+}  // namespace
+
+void loadSimConfig(ConfigReader& reader, SimConfig& config) {
+  reader.get("dt_s", config.dt_s);
+  reader.get("seed", config.seed);
+  if (reader.has("lidar2d")) {
+    ConfigReader section = reader.child("lidar2d");
+    loadLidar2dConfig(section, config.lidar2d);
+  }
+  if (reader.has("imu")) {
+    ConfigReader section = reader.child("imu");
+    loadImuNoise(section, config.imu);
+  }
+  reader.rejectUnknownKeys();
+  if (!(config.dt_s > 0.0)) reader.fail("dt_s", "must be positive");
+}
+
+Simulator::Simulator(World world, SimConfig config)
+    : world_(std::move(world)),
+      config_(std::move(config)),
+      caster_(std::make_unique<RayCaster>(buildWorldMesh(world_))) {
+  for (std::size_t i = 0; i < world_.robots.size(); ++i) {
+    drivers_.emplace_back(world_.robots[i], world_, *caster_);
+    RobotState state;
+    state.T_world_base_prev = drivers_.back().groundTruth();
+    state.odometry_rng = makeRng(config_.seed, i, Stream::kOdometry);
+    state.imu_rng = makeRng(config_.seed, i, Stream::kImu);
+    state.lidar_rng = makeRng(config_.seed, i, Stream::kLidar);
+    states_.push_back(std::move(state));
+  }
+}
+
+std::vector<RobotFrame> Simulator::step() {
+  if (started_) {
+    ++steps_;
+    for (std::size_t i = 0; i < drivers_.size(); ++i) {
+      RobotState& state = states_[i];
+      state.T_world_base_prev = drivers_[i].groundTruth();
+      drivers_[i].step(config_.dt_s);
+      const Pose2 measured = sampleOdometryIncrement(
+          drivers_[i].lastIncrement(), drivers_[i].spec().odometry_noise, state.odometry_rng);
+      state.T_odom_base = state.T_odom_base * measured;
+    }
+  }
+  started_ = true;
+  std::vector<RobotFrame> frames;
+  for (std::size_t i = 0; i < drivers_.size(); ++i) frames.push_back(makeFrame(i));
+  return frames;
+}
+
+RobotFrame Simulator::makeFrame(std::size_t index) {
+  const RouteDriver& driver = drivers_[index];
+  RobotState& state = states_[index];
+  RobotFrame frame;
+  frame.robot = driver.spec().name;
+  frame.kind = robotKindName(driver.spec().kind);
+  frame.stamp_s = timeS();
+  frame.T_world_base = driver.groundTruth();
+  frame.T_odom_base = state.T_odom_base;
+  frame.imu = sampleImu(state.T_world_base_prev, frame.T_world_base, config_.dt_s, config_.imu,
+                        state.imu_rng);
+  frame.scan = simulateScan(*caster_, frame.T_world_base, config_.lidar2d, frame.stamp_s,
+                            state.lidar_rng);
+  frame.true_level = driver.level();
+  frame.route_done_fraction = driver.routeDoneFraction();
+  return frame;
+}
+
+bool Simulator::done() const {
+  for (const RouteDriver& driver : drivers_) {
+    if (!driver.done()) return false;
+  }
+  return true;
+}
+
+double Simulator::routeDoneFraction() const {
+  if (done()) return 1.0;
+  double done_s = 0.0;
+  double total_s = 0.0;
+  for (const RouteDriver& driver : drivers_) {
+    done_s += driver.routeDoneFraction() * driver.routeDurationS();
+    total_s += driver.routeDurationS();
+  }
+  return total_s > 0.0 ? std::clamp(done_s / total_s, 0.0, 1.0) : 1.0;
+}
+
+}  // namespace mlm::sim
