@@ -1,0 +1,29 @@
+// A minimal streaming JSON writer for reports: objects, numbers, strings. ROS-free.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace mlm::base_station {
+
+/// Writes pretty-printed JSON. Keys and values are added in order; the writer inserts commas.
+/// A non-finite number is a programming error here: a value that was not measured is left out
+/// by the caller, never written as NaN or 0.
+class JsonWriter {
+ public:
+  void beginObject(const std::string& key = "");
+  void endObject();
+  void number(const std::string& key, double value);
+  void integer(const std::string& key, long long value);
+  void string(const std::string& key, const std::string& value);
+  void integerList(const std::string& key, const std::vector<long long>& values);
+  const std::string& text() const { return text_; }
+
+ private:
+  void prefix(const std::string& key);
+
+  std::string text_;
+  std::vector<bool> first_in_scope_;
+};
+
+}  // namespace mlm::base_station

@@ -1,0 +1,196 @@
+#include "multilevel_mapping/base_station/base_station.hpp"
+
+#include "multilevel_mapping/base_station/grid_merger.hpp"
+#include "multilevel_mapping/base_station/json_writer.hpp"
+#include "multilevel_mapping/common/errors.hpp"
+#include "multilevel_mapping/common/map_io.hpp"
+#include "multilevel_mapping/common/metrics.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+namespace mlm::base_station {
+
+void loadBaseStationConfig(ConfigReader& reader, BaseStationConfig& config) {
+  reader.get("resolution_m", config.resolution_m);
+  reader.get("level_tolerance_m", config.level_tolerance_m);
+  reader.get("ate_max_dt_s", config.ate_max_dt_s);
+  if (reader.has("log_odds")) {
+    ConfigReader log_odds = reader.child("log_odds");
+    log_odds.get("clamp_min", config.log_odds.clamp_min);
+    log_odds.get("clamp_max", config.log_odds.clamp_max);
+    log_odds.rejectUnknownKeys();
+  }
+  if (!(config.resolution_m > 0.0)) reader.fail("resolution_m", "must be positive");
+  if (!(config.level_tolerance_m > 0.0)) reader.fail("level_tolerance_m", "must be positive");
+}
+
+BaseStation::BaseStation(BaseStationConfig config)
+    : config_(std::move(config)), levels_(config_.level_tolerance_m) {}
+
+void BaseStation::setRobotPose(const std::string& robot, const Pose3& T_map_robotmap) {
+  robots_[robot].T_map_robotmap = T_map_robotmap;
+}
+
+bool BaseStation::hasRobotPose(const std::string& robot) const {
+  const auto it = robots_.find(robot);
+  return it != robots_.end() && it->second.T_map_robotmap.has_value();
+}
+
+void BaseStation::updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid) {
+  robots_[robot].grids[robot_level] = std::move(grid);
+}
+
+void BaseStation::addEstimate(const std::string& robot, double stamp_s,
+                              const Pose3& T_robotmap_base) {
+  robots_[robot].estimate_in_robotmap.push_back({stamp_s, T_robotmap_base});
+}
+
+void BaseStation::addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base) {
+  robots_[robot].ground_truth_in_map.push_back({stamp_s, T_map_base});
+}
+
+void BaseStation::addTimings(const std::string& module, const std::vector<double>& samples_ms) {
+  auto& all = timings_ms_[module];
+  all.insert(all.end(), samples_ms.begin(), samples_ms.end());
+}
+
+void BaseStation::addBytesReceived(const std::string& robot, std::uint64_t bytes) {
+  robots_[robot].bytes_received += bytes;
+}
+
+std::vector<std::string> BaseStation::robots() const {
+  std::vector<std::string> names;
+  for (const auto& entry : robots_) names.push_back(entry.first);
+  return names;
+}
+
+std::optional<LevelId> BaseStation::globalLevel(const Robot& robot, const OccupancyGrid& grid) {
+  if (!robot.T_map_robotmap) return std::nullopt;
+  return levels_.levelAt(robot.T_map_robotmap->translation().z() + grid.levelHeight());
+}
+
+std::map<LevelId, MergedLevel> BaseStation::mergeLevels() {
+  std::map<LevelId, std::vector<PlacedGrid>> placed_per_level;
+  for (auto& [name, robot] : robots_) {
+    for (const auto& [robot_level, grid] : robot.grids) {
+      const auto level = globalLevel(robot, grid);
+      if (!level) continue;
+      placed_per_level[*level].push_back({&grid, toPose2(*robot.T_map_robotmap)});
+    }
+  }
+  std::map<LevelId, MergedLevel> merged;
+  for (const auto& [level, placed] : placed_per_level) {
+    MergedLevel& out = merged[level];
+    out.height_m = levels_.heightOf(level);
+    out.grid = mergeGrids(placed, config_.resolution_m, config_.log_odds);
+    out.grid.setLevel(level);
+    out.grid.setLevelHeight(out.height_m);
+  }
+  return merged;
+}
+
+Trajectory BaseStation::estimateInMap(const Robot& robot) const {
+  Trajectory in_map;
+  if (!robot.T_map_robotmap) return in_map;
+  in_map.reserve(robot.estimate_in_robotmap.size());
+  for (const StampedPose& p : robot.estimate_in_robotmap) {
+    in_map.push_back({p.stamp_s, *robot.T_map_robotmap * p.pose});
+  }
+  return in_map;
+}
+
+void BaseStation::exportRun(const std::string& output_dir, const RunInfo& info) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  fs::create_directories(fs::path(output_dir) / "trajectories", error);
+  if (error) throw InputError(output_dir + ": cannot create the output folder: " + error.message());
+
+  for (const auto& [level, merged] : mergeLevels()) {
+    if (merged.grid.width() == 0 || merged.grid.height() == 0) continue;
+    writeMap(merged.grid, (fs::path(output_dir) / ("map_level_" + std::to_string(level) + ".yaml")).string());
+  }
+  for (const auto& [name, robot] : robots_) {
+    const fs::path folder = fs::path(output_dir) / "trajectories";
+    if (robot.T_map_robotmap && !robot.estimate_in_robotmap.empty()) {
+      writeTum(estimateInMap(robot), (folder / (name + "_estimate.tum")).string());
+    }
+    if (!robot.ground_truth_in_map.empty()) {
+      writeTum(robot.ground_truth_in_map, (folder / (name + "_ground_truth.tum")).string());
+    }
+  }
+  const std::string report_path = (fs::path(output_dir) / "report.json").string();
+  // Written to a temporary name first: a reader that waits for report.json never sees half.
+  const std::string partial_path = report_path + ".partial";
+  {
+    std::ofstream out(partial_path);
+    out << reportJson(info);
+    if (!out) throw InputError(partial_path + ": cannot write the report");
+  }
+  fs::rename(partial_path, report_path, error);
+  if (error) throw InputError(report_path + ": cannot write the report: " + error.message());
+}
+
+std::string BaseStation::reportJson(const RunInfo& info) {
+  JsonWriter json;
+  json.beginObject();
+  if (!info.world.empty()) json.string("world", info.world);
+  if (info.seed) json.integer("seed", *info.seed);
+  if (info.sim_time_s) json.number("sim_time_s", *info.sim_time_s);
+  json.number("wall_time_s", info.wall_time_s);
+
+  json.beginObject("robots");
+  for (const auto& [name, robot] : robots_) {
+    json.beginObject(name);
+    if (const auto ate = computeAte(estimateInMap(robot), robot.ground_truth_in_map,
+                                    config_.ate_max_dt_s)) {
+      json.beginObject("ate_rmse_m");
+      json.number("x", ate->x_m);
+      json.number("y", ate->y_m);
+      json.number("z", ate->z_m);
+      json.number("xyz", ate->xyz_m);
+      json.endObject();
+      json.integer("samples", static_cast<long long>(ate->samples));
+    }
+    std::set<long long> visited;
+    for (const auto& [robot_level, grid] : robot.grids) {
+      if (const auto level = globalLevel(robot, grid)) visited.insert(*level);
+    }
+    if (robot.T_map_robotmap) {
+      json.integerList("levels_visited", std::vector<long long>(visited.begin(), visited.end()));
+    }
+    json.endObject();
+  }
+  json.endObject();
+
+  json.beginObject("bytes_sent");
+  for (const auto& [name, robot] : robots_) {
+    json.integer(name, static_cast<long long>(robot.bytes_received));
+  }
+  json.endObject();
+
+  json.beginObject("timings_ms");
+  for (const auto& [module, samples] : timings_ms_) {
+    if (const auto stats = summarize(samples)) {
+      json.beginObject(module);
+      json.number("median", stats->median);
+      json.number("p99", stats->p99);
+      json.integer("count", static_cast<long long>(stats->count));
+      json.endObject();
+    }
+  }
+  json.endObject();
+
+  json.beginObject("levels");
+  for (std::size_t level = 0; level < levels_.size(); ++level) {
+    json.beginObject(std::to_string(level));
+    json.number("height_m", levels_.heightOf(static_cast<LevelId>(level)));
+    json.endObject();
+  }
+  json.endObject();
+  json.endObject();
+  return json.text();
+}
+
+}  // namespace mlm::base_station

@@ -1,0 +1,75 @@
+// Pairs each 2D scan with the wheel odometry and the IMU attitude at its stamp. ROS-free.
+#pragma once
+
+#include "multilevel_mapping/common/types.hpp"
+
+#include <deque>
+#include <optional>
+#include <vector>
+
+namespace mlm::follower {
+
+/// A planar 2D LiDAR scan, REP 117 ranges: +inf no return, -inf too close, NaN invalid.
+struct Scan {
+  double stamp_s = 0.0;
+  double angle_min_rad = 0.0;
+  double angle_increment_rad = 0.0;
+  double range_min_m = 0.0;
+  double range_max_m = 0.0;
+  std::vector<float> ranges_m;
+};
+
+/// Roll and pitch [rad] of base_link in a gravity-aligned frame, as the IMU reports them.
+struct Attitude {
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
+};
+
+/// A scan with the odometry pose T_odom_base and the attitude interpolated at its stamp.
+struct SyncedScan {
+  Scan scan;
+  Pose2 T_odom_base = Pose2::Identity();
+  Attitude attitude;
+};
+
+/// Holds scans until odometry and IMU samples at or after their stamp have arrived, then
+/// interpolates both at the scan stamp. Works for simulated data with identical stamps and for
+/// drivers that stamp independently. Samples must arrive in time order per stream; older ones
+/// are dropped (the result of `add*` says so).
+class ScanSynchronizer {
+ public:
+  /// Scans waiting longer than `max_wait_s` (in stamp time) behind the newest sample of every
+  /// stream are dropped as unmatched.
+  explicit ScanSynchronizer(double max_wait_s = 1.0) : max_wait_s_(max_wait_s) {}
+
+  /// False when the sample is older than the newest one of its stream (it is ignored).
+  bool addOdometry(double stamp_s, const Pose2& T_odom_base);
+  bool addAttitude(double stamp_s, const Attitude& attitude);
+  bool addScan(Scan scan);
+
+  /// The scans that can now be matched, oldest first.
+  std::vector<SyncedScan> popReady();
+  /// Scans dropped because no odometry or IMU sample came around their stamp.
+  std::size_t droppedScans() const { return dropped_scans_; }
+
+ private:
+  struct OdomSample {
+    double stamp_s;
+    Pose2 T_odom_base;
+  };
+  struct AttitudeSample {
+    double stamp_s;
+    Attitude attitude;
+  };
+  std::optional<Pose2> odometryAt(double stamp_s) const;
+  std::optional<Attitude> attitudeAt(double stamp_s) const;
+  void trim(double oldest_needed_s);
+
+  double max_wait_s_;
+  std::deque<OdomSample> odometry_;
+  std::deque<AttitudeSample> attitude_;
+  std::deque<Scan> scans_;
+  std::size_t dropped_scans_ = 0;
+};
+
+}  // namespace mlm::follower

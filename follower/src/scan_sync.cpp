@@ -1,0 +1,101 @@
+#include "multilevel_mapping/follower/scan_sync.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace mlm::follower {
+namespace {
+
+// Index of the first sample with stamp >= t, or size() when none.
+template <class Samples>
+std::size_t firstAtOrAfter(const Samples& samples, double stamp_s) {
+  const auto it = std::lower_bound(samples.begin(), samples.end(), stamp_s,
+                                   [](const auto& s, double t) { return s.stamp_s < t; });
+  return static_cast<std::size_t>(it - samples.begin());
+}
+
+Pose2 interpolate(const Pose2& a, const Pose2& b, double w) {
+  const Vector2 t = (1.0 - w) * a.translation() + w * b.translation();
+  const double yaw = yawOf(a) + w * wrapAngle(yawOf(b) - yawOf(a));
+  return makePose2(t.x(), t.y(), yaw);
+}
+
+}  // namespace
+
+bool ScanSynchronizer::addOdometry(double stamp_s, const Pose2& T_odom_base) {
+  if (!odometry_.empty() && stamp_s <= odometry_.back().stamp_s) return false;
+  odometry_.push_back({stamp_s, T_odom_base});
+  return true;
+}
+
+bool ScanSynchronizer::addAttitude(double stamp_s, const Attitude& attitude) {
+  if (!attitude_.empty() && stamp_s <= attitude_.back().stamp_s) return false;
+  attitude_.push_back({stamp_s, attitude});
+  return true;
+}
+
+bool ScanSynchronizer::addScan(Scan scan) {
+  if (!scans_.empty() && scan.stamp_s <= scans_.back().stamp_s) return false;
+  scans_.push_back(std::move(scan));
+  return true;
+}
+
+std::optional<Pose2> ScanSynchronizer::odometryAt(double stamp_s) const {
+  const std::size_t i = firstAtOrAfter(odometry_, stamp_s);
+  if (i == odometry_.size()) return std::nullopt;
+  if (odometry_[i].stamp_s == stamp_s || i == 0) {
+    if (odometry_[i].stamp_s != stamp_s) return std::nullopt;  // nothing before the scan
+    return odometry_[i].T_odom_base;
+  }
+  const OdomSample& a = odometry_[i - 1];
+  const OdomSample& b = odometry_[i];
+  return interpolate(a.T_odom_base, b.T_odom_base, (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s));
+}
+
+std::optional<Attitude> ScanSynchronizer::attitudeAt(double stamp_s) const {
+  const std::size_t i = firstAtOrAfter(attitude_, stamp_s);
+  if (i == attitude_.size()) return std::nullopt;
+  if (attitude_[i].stamp_s == stamp_s) return attitude_[i].attitude;
+  if (i == 0) return std::nullopt;
+  const AttitudeSample& a = attitude_[i - 1];
+  const AttitudeSample& b = attitude_[i];
+  const double w = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
+  return Attitude{(1.0 - w) * a.attitude.roll_rad + w * b.attitude.roll_rad,
+                  (1.0 - w) * a.attitude.pitch_rad + w * b.attitude.pitch_rad};
+}
+
+std::vector<SyncedScan> ScanSynchronizer::popReady() {
+  std::vector<SyncedScan> ready;
+  while (!scans_.empty()) {
+    const double t = scans_.front().stamp_s;
+    const auto odom = odometryAt(t);
+    const auto attitude = attitudeAt(t);
+    if (odom && attitude) {
+      ready.push_back({std::move(scans_.front()), *odom, *attitude});
+      scans_.pop_front();
+      continue;
+    }
+    // Unmatchable: the streams have moved on past the scan without a sample before it, or the
+    // scan has waited too long for samples after it.
+    const double newest = std::min(odometry_.empty() ? t : odometry_.back().stamp_s,
+                                   attitude_.empty() ? t : attitude_.back().stamp_s);
+    const bool passed = (!odom && !odometry_.empty() && odometry_.front().stamp_s > t) ||
+                        (!attitude && !attitude_.empty() && attitude_.front().stamp_s > t);
+    if (passed || newest - t > max_wait_s_) {
+      scans_.pop_front();
+      ++dropped_scans_;
+      continue;
+    }
+    break;
+  }
+  trim(scans_.empty() ? std::numeric_limits<double>::infinity() : scans_.front().stamp_s);
+  return ready;
+}
+
+void ScanSynchronizer::trim(double oldest_needed_s) {
+  // Keep the last sample at or before the oldest scan still waiting, for interpolation.
+  while (odometry_.size() > 1 && odometry_[1].stamp_s <= oldest_needed_s) odometry_.pop_front();
+  while (attitude_.size() > 1 && attitude_[1].stamp_s <= oldest_needed_s) attitude_.pop_front();
+}
+
+}  // namespace mlm::follower

@@ -1,0 +1,140 @@
+#include "multilevel_mapping/follower/follower_mapper.hpp"
+
+#include <gtest/gtest.h>
+
+namespace mlm::follower {
+namespace {
+
+constexpr double kRoomHalfSize = 4.0;  // square room [-4, 4]^2 around the start
+
+// Range from `origin` along `angle` to the walls of the square room.
+float roomRange(const Vector2& origin, double angle) {
+  const Vector2 d(std::cos(angle), std::sin(angle));
+  double t = std::numeric_limits<double>::infinity();
+  for (int axis = 0; axis < 2; ++axis) {
+    if (std::abs(d[axis]) < 1e-12) continue;
+    const double wall = d[axis] > 0 ? kRoomHalfSize : -kRoomHalfSize;
+    t = std::min(t, (wall - origin[axis]) / d[axis]);
+  }
+  return static_cast<float>(t);
+}
+
+SyncedScan roomScan(double stamp, const Pose2& T_odom_base, const Attitude& attitude,
+                    const Vector2& true_position, double true_yaw) {
+  SyncedScan input;
+  input.scan.stamp_s = stamp;
+  input.scan.angle_min_rad = -M_PI;
+  input.scan.angle_increment_rad = M_PI / 180.0;
+  input.scan.range_min_m = 0.1;
+  input.scan.range_max_m = 30.0;
+  for (int i = 0; i < 360; ++i) {
+    const double angle = input.scan.angle_min_rad + i * input.scan.angle_increment_rad;
+    input.scan.ranges_m.push_back(roomRange(true_position, true_yaw + angle));
+  }
+  input.T_odom_base = T_odom_base;
+  input.attitude = attitude;
+  return input;
+}
+
+FollowerMapperConfig testConfig() {
+  FollowerMapperConfig config;
+  config.level_settle_scans = 2;
+  return config;
+}
+
+TEST(FollowerMapper, MapsTheRoomWallsOnLevelZero) {
+  FollowerMapper mapper(testConfig());
+  for (int i = 0; i < 20; ++i) {
+    const double x = 0.05 * i;
+    mapper.processScan(roomScan(0.1 * i, makePose2(x, 0.0, 0.0), Attitude{}, Vector2(x, 0.0), 0.0));
+  }
+  ASSERT_EQ(mapper.grids().size(), 1u);
+  const OccupancyGrid& grid = mapper.grids().at(0);
+  int occupied = 0;
+  int near_wall = 0;
+  for (int row = 0; row < grid.height(); ++row) {
+    for (int col = 0; col < grid.width(); ++col) {
+      const CellIndex cell(col, row);
+      if (grid.state(cell) != CellState::kOccupied) continue;
+      ++occupied;
+      const Vector2 c = grid.cellCenter(cell);
+      const double to_wall = kRoomHalfSize - std::max(std::abs(c.x()), std::abs(c.y()));
+      near_wall += std::abs(to_wall) <= 0.08;
+    }
+  }
+  EXPECT_GT(occupied, 4 * 8 / 0.05 * 0.8);  // most of the 32 m of wall
+  EXPECT_EQ(near_wall, occupied);
+  const auto centre = grid.cellAt(Vector2(0.5, 0.5));
+  ASSERT_TRUE(centre.has_value());
+  EXPECT_EQ(grid.state(*centre), CellState::kFree);
+  EXPECT_NEAR(mapper.pose().translation().x(), 0.95, 1e-9);
+}
+
+TEST(FollowerMapper, ClimbsARampIntoANewLevelAndComesBack) {
+  FollowerMapper mapper(testConfig());
+  const double pitch_up = -10.0 * M_PI / 180.0;  // REP 103: nose up is negative pitch
+  const double slope_length = 1.0 / std::sin(10.0 * M_PI / 180.0);
+  double odom_x = 0.0;
+  double t = 0.0;
+  const auto step = [&](double along_m, double pitch) {
+    odom_x += along_m;
+    return mapper.processScan(roomScan(t += 0.1, makePose2(odom_x, 0.0, 0.0), Attitude{0.0, pitch},
+                                       Vector2(0.0, 0.0), 0.0));
+  };
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(step(0.0, 0.0).level, 0);
+  const int ramp_steps = 100;
+  for (int i = 0; i < ramp_steps; ++i) EXPECT_FALSE(step(slope_length / ramp_steps, pitch_up).inserted);
+  EXPECT_NEAR(mapper.pose().translation().z(), 1.0, 1e-9);
+  EXPECT_NEAR(mapper.pose().translation().x(), 1.0 / std::tan(10.0 * M_PI / 180.0), 1e-9);
+  EXPECT_FALSE(step(0.0, 0.0).inserted);  // settling
+  const ScanResult upper = step(0.0, 0.0);
+  EXPECT_TRUE(upper.new_level);
+  EXPECT_EQ(upper.level, 1);
+  EXPECT_NEAR(mapper.grids().at(1).levelHeight(), 1.0, 1e-9);
+  // Down again (driving backwards keeps the test simple): back on the known level 0.
+  for (int i = 0; i < ramp_steps; ++i) step(-slope_length / ramp_steps, pitch_up);
+  step(0.0, 0.0);
+  const ScanResult lower = step(0.0, 0.0);
+  EXPECT_FALSE(lower.new_level);
+  EXPECT_EQ(lower.level, 0);
+  EXPECT_EQ(mapper.grids().size(), 2u);
+}
+
+TEST(FollowerMapper, IgnoresInvalidRangesAndClearsNoReturnBeams) {
+  FollowerMapperConfig config = testConfig();
+  config.level_settle_scans = 1;
+  FollowerMapper mapper(config);
+  SyncedScan input;
+  input.scan.angle_min_rad = 0.0;
+  input.scan.angle_increment_rad = M_PI / 2;
+  input.scan.range_min_m = 0.1;
+  input.scan.range_max_m = 30.0;
+  const float inf = std::numeric_limits<float>::infinity();
+  input.scan.ranges_m = {std::numeric_limits<float>::quiet_NaN(), -inf, inf, 0.05f};
+  const ScanResult result = mapper.processScan(input);
+  EXPECT_TRUE(result.inserted);
+  const OccupancyGrid& grid = mapper.grids().at(0);
+  int occupied = 0;
+  for (float l : grid.cells()) occupied += l > 0.0f;
+  EXPECT_EQ(occupied, 0);
+  // The +inf beam (pointing along -x) cleared space up to no_return_clear_range_m.
+  const auto cleared = grid.cellAt(Vector2(-4.0, 0.01));
+  ASSERT_TRUE(cleared.has_value());
+  EXPECT_LT(grid.logOdds(*cleared), 0.0f);
+}
+
+TEST(FollowerMapper, ConfigRejectsUnknownKeysAndBadValues) {
+  FollowerMapperConfig config;
+  ConfigReader unknown = ConfigReader::fromString("resolution_m: 0.1\nresoluton: 2", "f.yaml");
+  EXPECT_THROW(loadFollowerMapperConfig(unknown, config), InputError);
+  ConfigReader bad = ConfigReader::fromString("resolution_m: -1", "f.yaml");
+  try {
+    loadFollowerMapperConfig(bad, config);
+    FAIL() << "negative resolution accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("f.yaml: resolution_m"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace mlm::follower

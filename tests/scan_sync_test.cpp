@@ -1,0 +1,75 @@
+#include "multilevel_mapping/follower/scan_sync.hpp"
+
+#include <gtest/gtest.h>
+
+namespace mlm::follower {
+namespace {
+
+Scan scanAt(double t) {
+  Scan scan;
+  scan.stamp_s = t;
+  scan.ranges_m = {1.0f};
+  return scan;
+}
+
+TEST(ScanSynchronizer, IdenticalStampsMatchAtOnce) {
+  ScanSynchronizer sync;
+  sync.addScan(scanAt(1.0));
+  EXPECT_TRUE(sync.popReady().empty());  // no odometry, no IMU yet
+  sync.addOdometry(1.0, makePose2(2.0, 0.0, 0.0));
+  EXPECT_TRUE(sync.popReady().empty());
+  sync.addAttitude(1.0, Attitude{0.0, 0.1});
+  const auto ready = sync.popReady();
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_DOUBLE_EQ(ready[0].T_odom_base.translation().x(), 2.0);
+  EXPECT_DOUBLE_EQ(ready[0].attitude.pitch_rad, 0.1);
+}
+
+TEST(ScanSynchronizer, InterpolatesBetweenSamples) {
+  ScanSynchronizer sync;
+  sync.addOdometry(0.0, makePose2(0.0, 0.0, 3.0));
+  sync.addAttitude(0.0, Attitude{0.0, 0.0});
+  sync.addScan(scanAt(0.25));
+  sync.addOdometry(1.0, makePose2(4.0, 0.0, -3.0));  // yaw wraps through pi
+  sync.addAttitude(1.0, Attitude{0.4, 0.8});
+  const auto ready = sync.popReady();
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_NEAR(ready[0].T_odom_base.translation().x(), 1.0, 1e-12);
+  const double expected_yaw = wrapAngle(3.0 + 0.25 * wrapAngle(-3.0 - 3.0));
+  EXPECT_NEAR(yawOf(ready[0].T_odom_base), expected_yaw, 1e-9);
+  EXPECT_NEAR(ready[0].attitude.roll_rad, 0.1, 1e-12);
+  EXPECT_NEAR(ready[0].attitude.pitch_rad, 0.2, 1e-12);
+}
+
+TEST(ScanSynchronizer, DropsScansBeforeTheFirstSampleAndOutOfOrderInput) {
+  ScanSynchronizer sync;
+  sync.addScan(scanAt(0.5));
+  sync.addOdometry(1.0, Pose2::Identity());
+  sync.addAttitude(1.0, Attitude{});
+  EXPECT_TRUE(sync.popReady().empty());
+  EXPECT_EQ(sync.droppedScans(), 1u);
+  EXPECT_FALSE(sync.addOdometry(0.9, Pose2::Identity()));
+  EXPECT_TRUE(sync.addScan(scanAt(1.0)));
+  EXPECT_FALSE(sync.addScan(scanAt(1.0)));
+  EXPECT_EQ(sync.popReady().size(), 1u);
+}
+
+TEST(ScanSynchronizer, ScanWaitingTooLongIsDropped) {
+  ScanSynchronizer sync(0.5);
+  sync.addOdometry(0.0, Pose2::Identity());
+  sync.addAttitude(0.0, Attitude{});
+  sync.addScan(scanAt(0.1));
+  sync.addAttitude(0.2, Attitude{});  // odometry stalls at 0.0 s
+  EXPECT_TRUE(sync.popReady().empty());
+  EXPECT_EQ(sync.droppedScans(), 0u);
+  for (double t = 0.3; t < 1.0; t += 0.1) sync.addAttitude(t, Attitude{});
+  sync.addOdometry(0.05, Pose2::Identity());
+  EXPECT_TRUE(sync.popReady().empty());
+  // Newest odometry 0.05 s: the scan is not waited for longer than min(newest) - stamp > 0.5 s.
+  sync.addOdometry(0.09, Pose2::Identity());
+  sync.addOdometry(0.7, Pose2::Identity());
+  EXPECT_EQ(sync.popReady().size(), 1u);  // now both bracket 0.1 s
+}
+
+}  // namespace
+}  // namespace mlm::follower
