@@ -1,0 +1,17 @@
+# base_station_core: ROS-free merging and export; base_station_node wires it to topics and tf.
+add_library(mlm_base_station_core
+  src/level_registry.cpp
+  src/grid_merger.cpp
+  src/json_writer.cpp
+  src/base_station.cpp
+  src/node_config.cpp)
+target_include_directories(mlm_base_station_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(mlm_base_station_core PUBLIC mlm_common)
+mlm_target_options(mlm_base_station_core)
+
+mlm_add_gtest(grid_merger_test mlm_base_station_core)
+mlm_add_gtest(base_station_test mlm_base_station_core yaml-cpp)
+
+add_executable(base_station_node src/base_station_node.cpp)
+target_link_libraries(base_station_node PRIVATE mlm_base_station_core mlm_ros_common)
+mlm_target_options(base_station_node)

@@ -1,0 +1,242 @@
+// base_station_node: collects every robot's grids, poses and timings, merges the grids per level
+// (known start poses from <robot>/initial_pose), publishes the merged maps and tf
+// map -> <robot>/map, and exports the run when the simulator is done, on the ~export service,
+// or at shutdown.
+#include "multilevel_mapping/base_station/node_config.hpp"
+#include "multilevel_mapping/common/errors.hpp"
+#include "multilevel_mapping/ros/ros_conversions.hpp"
+
+#include <multilevel_mapping/LevelGrid.h>
+#include <multilevel_mapping/SimStatus.h>
+#include <multilevel_mapping/Timing.h>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <chrono>
+#include <map>
+
+namespace mlm::base_station {
+namespace topics {
+// Per robot, relative to its namespace.
+constexpr char kLevelGrid[] = "level_grid";
+constexpr char kPose[] = "pose";
+constexpr char kTiming[] = "timing";
+constexpr char kGroundTruth[] = "ground_truth";
+constexpr char kInitialPose[] = "initial_pose";
+// Global.
+constexpr char kSimStatus[] = "/sim/status";
+constexpr char kMergedGrid[] = "merged_grid";
+}  // namespace topics
+
+class BaseStationNode {
+ public:
+  BaseStationNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
+      : nh_(nh), start_(std::chrono::steady_clock::now()) {
+    loadConfig(private_nh);
+    station_.emplace(config_.core);
+    for (const std::string& robot : config_.robots) subscribeRobot(robot);
+    status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &BaseStationNode::onSimStatus, this);
+    merged_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kMergedGrid, 10, true);
+    export_srv_ = private_nh.advertiseService("export", &BaseStationNode::onExport, this);
+    merge_timer_ = nh_.createWallTimer(ros::WallDuration(config_.merge_period_s),
+                                       &BaseStationNode::onMergeTimer, this);
+  }
+
+  /// Exports what has been gathered unless a finished run was exported already.
+  void exportAtShutdown() {
+    if (!exported_) exportRun("shutdown");
+  }
+
+ private:
+  struct RobotState {
+    ros::Time last_grid_stamp;
+    ros::Time last_pose_stamp;
+  };
+
+  void loadConfig(ros::NodeHandle& private_nh) {
+    ConfigReader params = ros_conversions::privateParams(private_nh);
+    loadBaseStationNodeConfig(params, config_);
+  }
+
+  void subscribeRobot(const std::string& robot) {
+    const std::string ns = "/" + robot + "/";
+    subs_.push_back(nh_.subscribe<multilevel_mapping::LevelGrid>(
+        ns + topics::kLevelGrid, 20,
+        [this, robot](const multilevel_mapping::LevelGrid::ConstPtr& msg) { onGrid(robot, *msg); }));
+    subs_.push_back(nh_.subscribe<geometry_msgs::PoseStamped>(
+        ns + topics::kPose, 1000,
+        [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) { onPose(robot, *msg); }));
+    subs_.push_back(nh_.subscribe<multilevel_mapping::Timing>(
+        ns + topics::kTiming, 20,
+        [this, robot](const multilevel_mapping::Timing::ConstPtr& msg) { onTiming(robot, *msg); }));
+    subs_.push_back(nh_.subscribe<nav_msgs::Odometry>(
+        ns + topics::kGroundTruth, 1000, [this, robot](const nav_msgs::Odometry::ConstPtr& msg) {
+          station_->addGroundTruth(robot, msg->header.stamp.toSec(),
+                                   ros_conversions::fromPoseMsg(msg->pose.pose));
+        }));
+    subs_.push_back(nh_.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+        ns + topics::kInitialPose, 1,
+        [this, robot](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
+          onInitialPose(robot, *msg);
+        }));
+    robot_state_[robot];
+  }
+
+  void onGrid(const std::string& robot, const multilevel_mapping::LevelGrid& msg) {
+    station_->addBytesReceived(robot, ros::serialization::serializationLength(msg));
+    try {
+      OccupancyGrid grid = ros_conversions::fromOccupancyGridMsg(
+          msg.grid, config_.core.log_odds, "/" + robot + "/" + topics::kLevelGrid);
+      grid.setLevel(msg.level_id);
+      grid.setLevelHeight(msg.level_height_m);
+      station_->updateGrid(robot, msg.level_id, std::move(grid));
+      robot_state_[robot].last_grid_stamp = msg.header.stamp;
+    } catch (const InputError& e) {
+      ROS_ERROR_THROTTLE(5.0, "base_station: grid dropped: %s", e.what());
+    }
+  }
+
+  void onPose(const std::string& robot, const geometry_msgs::PoseStamped& msg) {
+    station_->addBytesReceived(robot, ros::serialization::serializationLength(msg));
+    station_->addEstimate(robot, msg.header.stamp.toSec(), ros_conversions::fromPoseMsg(msg.pose));
+    robot_state_[robot].last_pose_stamp = msg.header.stamp;
+  }
+
+  void onTiming(const std::string& robot, const multilevel_mapping::Timing& msg) {
+    station_->addBytesReceived(robot, ros::serialization::serializationLength(msg));
+    station_->addTimings(msg.module, std::vector<double>(msg.samples_ms.begin(), msg.samples_ms.end()));
+  }
+
+  void onInitialPose(const std::string& robot, const geometry_msgs::PoseWithCovarianceStamped& msg) {
+    if (!msg.header.frame_id.empty() && msg.header.frame_id != config_.map_frame) {
+      ROS_ERROR("base_station: initial pose of %s is in frame '%s', expected '%s': ignored",
+                robot.c_str(), msg.header.frame_id.c_str(), config_.map_frame.c_str());
+      return;
+    }
+    station_->setRobotPose(robot, ros_conversions::fromPoseMsg(msg.pose.pose));
+    T_map_robotmap_[robot] = ros_conversions::fromPoseMsg(msg.pose.pose);
+    ROS_INFO("base_station: start pose of %s set", robot.c_str());
+  }
+
+  void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
+    last_sim_stamp_ = msg->header.stamp;
+    if (config_.world.empty()) config_.world = msg->world;
+    if (config_.seed < 0) config_.seed = static_cast<int>(msg->seed);
+    if (msg->done && config_.finish_on_sim_done && !sim_done_) {
+      sim_done_ = true;
+      sim_done_wall_ = ros::WallTime::now();
+      ROS_INFO("base_station: simulation done at %.1f s sim time, waiting for the last grids",
+               msg->header.stamp.toSec());
+    }
+  }
+
+  void onMergeTimer(const ros::WallTimerEvent&) {
+    publishTransforms();
+    const auto start = std::chrono::steady_clock::now();
+    const auto merged = station_->mergeLevels();
+    station_->addTimings("base_station_merge",
+                         {std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - start).count()});
+    for (const auto& [level, merged_level] : merged) {
+      multilevel_mapping::LevelGrid msg;
+      msg.header.stamp = last_sim_stamp_;
+      msg.header.frame_id = config_.map_frame;
+      msg.level_id = level;
+      msg.level_height_m = merged_level.height_m;
+      msg.grid = ros_conversions::toOccupancyGridMsg(merged_level.grid, config_.map_frame,
+                                                     last_sim_stamp_, merged_level.height_m);
+      merged_pub_.publish(msg);
+    }
+    if (sim_done_ && !exported_) finishIfComplete();
+  }
+
+  void finishIfComplete() {
+    std::vector<std::string> waiting;
+    for (const auto& [robot, state] : robot_state_) {
+      if (state.last_grid_stamp < last_sim_stamp_ || state.last_pose_stamp < last_sim_stamp_) {
+        waiting.push_back(robot);
+      }
+    }
+    const double waited_s = (ros::WallTime::now() - sim_done_wall_).toSec();
+    if (!waiting.empty() && waited_s < config_.final_data_timeout_s) return;
+    for (const std::string& robot : waiting) {
+      ROS_WARN("base_station: %s sent nothing for the last sim time %.1f s within %.0f s: "
+               "exporting what it sent", robot.c_str(), last_sim_stamp_.toSec(),
+               config_.final_data_timeout_s);
+    }
+    exportRun("simulation done");
+    if (config_.exit_when_done) ros::shutdown();
+  }
+
+  void publishTransforms() {
+    for (const auto& [robot, T_map_robotmap] : T_map_robotmap_) {
+      geometry_msgs::TransformStamped tf;
+      tf.header.stamp = last_sim_stamp_;
+      tf.header.frame_id = config_.map_frame;
+      tf.child_frame_id = robot + "/map";
+      tf.transform = ros_conversions::toTransformMsg(T_map_robotmap);
+      tf_broadcaster_.sendTransform(tf);
+    }
+  }
+
+  bool onExport(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+    response.success = exportRun("service call");
+    response.message = response.success ? config_.output_dir : "export failed, see the log";
+    return true;
+  }
+
+  bool exportRun(const char* reason) {
+    RunInfo info;
+    info.world = config_.world;
+    if (config_.seed >= 0) info.seed = static_cast<std::uint32_t>(config_.seed);
+    if (!last_sim_stamp_.isZero()) info.sim_time_s = last_sim_stamp_.toSec();
+    info.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    try {
+      station_->exportRun(config_.output_dir, info);
+      exported_ = true;
+      ROS_INFO("base_station: run exported to %s (%s)", config_.output_dir.c_str(), reason);
+      return true;
+    } catch (const std::exception& e) {
+      ROS_ERROR("base_station: export to %s failed: %s", config_.output_dir.c_str(), e.what());
+      return false;
+    }
+  }
+
+  ros::NodeHandle nh_;
+  BaseStationNodeConfig config_;
+  std::optional<BaseStation> station_;
+  std::chrono::steady_clock::time_point start_;
+  std::map<std::string, RobotState> robot_state_;
+  std::map<std::string, Pose3> T_map_robotmap_;
+  ros::Time last_sim_stamp_;
+  bool sim_done_ = false;
+  ros::WallTime sim_done_wall_;
+  bool exported_ = false;
+  std::vector<ros::Subscriber> subs_;
+  ros::Subscriber status_sub_;
+  ros::Publisher merged_pub_;
+  ros::ServiceServer export_srv_;
+  ros::WallTimer merge_timer_;
+  tf2_ros::TransformBroadcaster tf_broadcaster_;
+};
+
+}  // namespace mlm::base_station
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "base_station");
+  try {
+    mlm::base_station::BaseStationNode node{ros::NodeHandle(), ros::NodeHandle("~")};
+    ros::spin();
+    node.exportAtShutdown();
+  } catch (const mlm::InputError& e) {
+    ROS_FATAL("base_station: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

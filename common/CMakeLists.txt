@@ -1,0 +1,25 @@
+# mlm_common: value types, occupancy grid, map_server io, trajectories, metrics, config loading.
+add_library(mlm_common
+  src/occupancy_grid.cpp
+  src/map_io.cpp
+  src/trajectory.cpp
+  src/metrics.cpp
+  src/config.cpp)
+target_include_directories(mlm_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(mlm_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
+mlm_target_options(mlm_common)
+
+mlm_add_gtest(occupancy_grid_test mlm_common)
+mlm_add_gtest(map_io_test mlm_common)
+mlm_add_gtest(trajectory_test mlm_common)
+mlm_add_gtest(metrics_test mlm_common)
+mlm_add_gtest(config_test mlm_common yaml-cpp)
+
+# mlm_ros_common: conversions between the core types and ROS messages, parameter loading.
+add_library(mlm_ros_common ros/src/ros_conversions.cpp)
+target_include_directories(mlm_ros_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ros/include)
+target_include_directories(mlm_ros_common SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
+target_link_libraries(mlm_ros_common PUBLIC mlm_common ${catkin_LIBRARIES})
+add_dependencies(mlm_ros_common ${PROJECT_NAME}_generate_messages_cpp)
+mlm_target_options(mlm_ros_common)
+mlm_add_gtest(ros_conversions_test mlm_ros_common)

@@ -1,0 +1,15 @@
+# follower_core: ROS-free mapping of the follower; follower_node wires it to topics and tf.
+add_library(mlm_follower_core
+  src/scan_sync.cpp
+  src/follower_mapper.cpp
+  src/node_config.cpp)
+target_include_directories(mlm_follower_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(mlm_follower_core PUBLIC mlm_common)
+mlm_target_options(mlm_follower_core)
+
+mlm_add_gtest(scan_sync_test mlm_follower_core)
+mlm_add_gtest(follower_mapper_test mlm_follower_core)
+
+add_executable(follower_node src/follower_node.cpp)
+target_link_libraries(follower_node PRIVATE mlm_follower_core mlm_ros_common)
+mlm_target_options(follower_node)

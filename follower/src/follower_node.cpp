@@ -1,0 +1,221 @@
+// follower_node: the follower's mapping core on ROS topics. Subscribes to its 2D scans, wheel
+// odometry and IMU, publishes its pose estimate, tf <robot>/map -> <robot>/odom, one
+// LevelGrid per level, its processing times, and a frame_done acknowledgement per scan for the
+// simulator's lockstep mode.
+#include "multilevel_mapping/follower/node_config.hpp"
+#include "multilevel_mapping/ros/ros_conversions.hpp"
+
+#include <multilevel_mapping/LevelGrid.h>
+#include <multilevel_mapping/SimStatus.h>
+#include <multilevel_mapping/Timing.h>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_msgs/Header.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <chrono>
+
+namespace mlm::follower {
+namespace topics {
+constexpr char kScan[] = "scan";
+constexpr char kOdom[] = "odom";
+constexpr char kImu[] = "imu";
+constexpr char kSimStatus[] = "/sim/status";
+constexpr char kPose[] = "pose";
+constexpr char kLevelGrid[] = "level_grid";
+constexpr char kTiming[] = "timing";
+constexpr char kFrameDone[] = "frame_done";
+}  // namespace topics
+
+class FollowerNode {
+ public:
+  FollowerNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
+      : nh_(nh), tf_listener_(tf_buffer_) {
+    loadConfig(private_nh);
+    mapper_.emplace(config_.mapper);
+    pose_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(topics::kPose, 100);
+    grid_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kLevelGrid, 10, true);
+    timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
+    done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
+    scan_sub_ = nh_.subscribe(topics::kScan, 100, &FollowerNode::onScan, this);
+    odom_sub_ = nh_.subscribe(topics::kOdom, 200, &FollowerNode::onOdometry, this);
+    imu_sub_ = nh_.subscribe(topics::kImu, 200, &FollowerNode::onImu, this);
+    status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &FollowerNode::onSimStatus, this);
+  }
+
+ private:
+  void loadConfig(ros::NodeHandle& private_nh) {
+    ConfigReader params = ros_conversions::privateParams(private_nh);
+    std::string ns = nh_.getNamespace();
+    ns.erase(std::remove(ns.begin(), ns.end(), '/'), ns.end());
+    loadFollowerNodeConfig(params, ns.empty() ? "follower" : ns, config_);
+  }
+
+  void onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
+    if (!lidar_mount_ && !lookUpLidarMount(msg->header)) {
+      acknowledge(msg->header.stamp);  // consumed, if unused: lockstep goes on
+      return;
+    }
+    Scan scan;
+    scan.stamp_s = msg->header.stamp.toSec();
+    scan.angle_min_rad = msg->angle_min;
+    scan.angle_increment_rad = msg->angle_increment;
+    scan.range_min_m = msg->range_min;
+    scan.range_max_m = msg->range_max;
+    scan.ranges_m = msg->ranges;
+    if (!sync_.addScan(std::move(scan))) {
+      ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s is older than the previous one: dropped",
+                        config_.robot_id.c_str(), msg->header.stamp.toSec());
+    }
+    processReady();
+  }
+
+  void onOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
+    sync_.addOdometry(msg->header.stamp.toSec(),
+                      toPose2(ros_conversions::fromPoseMsg(msg->pose.pose)));
+    processReady();
+  }
+
+  void onImu(const sensor_msgs::Imu::ConstPtr& msg) {
+    Pose3 orientation = Pose3::Identity();
+    const auto& q = msg->orientation;
+    orientation.linear() = Quaternion(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
+    const Vector3 rpy = rollPitchYawOf(orientation);
+    sync_.addAttitude(msg->header.stamp.toSec(), Attitude{rpy.x(), rpy.y()});
+    processReady();
+  }
+
+  void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
+    // At the end of a simulated run every grid goes out at once, so the base station's export
+    // holds every scan.
+    if (msg->done && !final_published_) {
+      final_published_ = true;
+      publishGrids();
+    }
+  }
+
+  bool lookUpLidarMount(const std_msgs::Header& header) {
+    try {
+      const geometry_msgs::TransformStamped T = tf_buffer_.lookupTransform(
+          config_.base_frame, header.frame_id, ros::Time(0), ros::Duration(0.5));
+      geometry_msgs::Pose pose;
+      pose.position.x = T.transform.translation.x;
+      pose.position.y = T.transform.translation.y;
+      pose.position.z = T.transform.translation.z;
+      pose.orientation = T.transform.rotation;
+      config_.mapper.T_base_lidar = ros_conversions::fromPoseMsg(pose);
+      mapper_.emplace(config_.mapper);
+      lidar_mount_ = true;
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(5.0, "[%s] no tf %s -> %s yet (%s): scans wait for the robot's static "
+                        "transform (robot_state_publisher or the simulator)",
+                        config_.robot_id.c_str(), config_.base_frame.c_str(),
+                        header.frame_id.c_str(), e.what());
+    }
+    return lidar_mount_;
+  }
+
+  void processReady() {
+    for (const SyncedScan& input : sync_.popReady()) {
+      const auto start = std::chrono::steady_clock::now();
+      const ScanResult result = mapper_->processScan(input);
+      timings_ms_.push_back(std::chrono::duration<double, std::milli>(
+                                std::chrono::steady_clock::now() - start).count());
+      const ros::Time stamp(input.scan.stamp_s);
+      last_stamp_ = stamp;
+      publishPose(result, input, stamp);
+      if (result.new_level) {
+        ROS_INFO("[%s] entered new level %d at height %.2f m", config_.robot_id.c_str(),
+                 result.level, result.T_map_base.translation().z());
+      }
+      if ((stamp - last_grid_publish_).toSec() >= config_.publish_period_s) publishGrids();
+      acknowledge(stamp);
+    }
+  }
+
+  /// Tells the simulator's lockstep that the frame at `stamp` was consumed.
+  void acknowledge(const ros::Time& stamp) {
+    std_msgs::Header done;
+    done.stamp = stamp;
+    done.frame_id = config_.robot_id;
+    done_pub_.publish(done);
+  }
+
+  void publishPose(const ScanResult& result, const SyncedScan& input, const ros::Time& stamp) {
+    geometry_msgs::PoseStamped pose;
+    pose.header.stamp = stamp;
+    pose.header.frame_id = config_.map_frame;
+    pose.pose = ros_conversions::toPoseMsg(result.T_map_base);
+    pose_pub_.publish(pose);
+    // map -> odom such that map -> odom -> base_link gives the estimate.
+    const Pose2& T_odom_base_2d = input.T_odom_base;
+    const Pose3 T_odom_base = makePose3(
+        Vector3(T_odom_base_2d.translation().x(), T_odom_base_2d.translation().y(), 0.0),
+        input.attitude.roll_rad, input.attitude.pitch_rad, yawOf(T_odom_base_2d));
+    geometry_msgs::TransformStamped tf;
+    tf.header = pose.header;
+    tf.child_frame_id = config_.odom_frame;
+    tf.transform = ros_conversions::toTransformMsg(result.T_map_base * T_odom_base.inverse());
+    tf_broadcaster_.sendTransform(tf);
+  }
+
+  void publishGrids() {
+    last_grid_publish_ = last_stamp_;
+    for (const auto& [level, grid] : mapper_->grids()) {
+      if (grid.width() == 0) continue;
+      multilevel_mapping::LevelGrid msg;
+      msg.header.stamp = last_stamp_;
+      msg.header.frame_id = config_.map_frame;
+      msg.robot_id = config_.robot_id;
+      msg.level_id = level;
+      msg.level_height_m = grid.levelHeight();
+      msg.grid = ros_conversions::toOccupancyGridMsg(grid, config_.map_frame, last_stamp_,
+                                                     grid.levelHeight());
+      grid_pub_.publish(msg);
+    }
+    if (!timings_ms_.empty()) {
+      multilevel_mapping::Timing timing;
+      timing.header.stamp = last_stamp_;
+      timing.robot_id = config_.robot_id;
+      timing.module = "follower_scan";
+      timing.samples_ms.assign(timings_ms_.begin(), timings_ms_.end());
+      timing_pub_.publish(timing);
+      timings_ms_.clear();
+    }
+  }
+
+  ros::NodeHandle nh_;
+  FollowerNodeConfig config_;
+  std::optional<FollowerMapper> mapper_;
+  ScanSynchronizer sync_;
+  bool lidar_mount_ = false;
+  bool final_published_ = false;
+  ros::Time last_stamp_;
+  ros::Time last_grid_publish_;
+  std::vector<double> timings_ms_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  tf2_ros::TransformBroadcaster tf_broadcaster_;
+  ros::Publisher pose_pub_, grid_pub_, timing_pub_, done_pub_;
+  ros::Subscriber scan_sub_, odom_sub_, imu_sub_, status_sub_;
+};
+
+}  // namespace mlm::follower
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "follower");
+  try {
+    mlm::follower::FollowerNode node{ros::NodeHandle(), ros::NodeHandle("~")};
+    ros::spin();
+  } catch (const mlm::InputError& e) {
+    ROS_FATAL("follower: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,25 @@
+#include "multilevel_mapping/follower/node_config.hpp"
+
+namespace mlm::follower {
+
+void loadFollowerNodeConfig(ConfigReader& reader, const std::string& default_robot_id,
+                            FollowerNodeConfig& config) {
+  config.robot_id = default_robot_id;
+  reader.get("robot_id", config.robot_id);
+  if (config.robot_id.empty()) reader.fail("robot_id", "must not be empty");
+  config.map_frame = config.robot_id + "/map";
+  config.odom_frame = config.robot_id + "/odom";
+  config.base_frame = config.robot_id + "/base_link";
+  reader.get("map_frame", config.map_frame);
+  reader.get("odom_frame", config.odom_frame);
+  reader.get("base_frame", config.base_frame);
+  reader.get("publish_period_s", config.publish_period_s);
+  if (reader.has("mapper")) {
+    ConfigReader mapper = reader.child("mapper");
+    loadFollowerMapperConfig(mapper, config.mapper);
+  }
+  reader.rejectUnknownKeys();
+  if (!(config.publish_period_s > 0.0)) reader.fail("publish_period_s", "must be positive");
+}
+
+}  // namespace mlm::follower

@@ -1,0 +1,28 @@
+// Parameters of sim_node, loaded from its private parameters (config/sim.yaml). ROS-free so
+// that a unit test can load the shipped file.
+#pragma once
+
+#include "multilevel_mapping/sim/simulator.hpp"
+
+#include <string>
+#include <vector>
+
+namespace mlm::sim {
+
+struct SimNodeConfig {
+  std::string world_file;                  ///< required
+  bool lockstep = true;                    ///< wait for every ack before the next step
+  std::vector<std::string> lockstep_acks;  ///< empty: /<robot>/frame_done for every robot
+  double lockstep_timeout_s = 10.0;        ///< wall time to wait for one step's acks [s]
+  double wait_for_subscribers_s = 30.0;    ///< wall time to wait for consumers at start [s]
+  double realtime_factor = 0.0;            ///< without lockstep: sim s per wall s (0: flat out)
+  double progress_period_s = 2.0;          ///< wall time between progress lines [s]
+  double linger_after_done_s = 60.0;       ///< stay up this long after the run [s]
+  SimConfig sim;                           ///< section `sim`; key `seed` overrides sim.seed
+};
+
+/// Reads every key; `require_world_file` is false only for checking a config file on its own
+/// (the launch file sets world_file). Throws InputError on an unknown key or a bad value.
+void loadSimNodeConfig(ConfigReader& reader, bool require_world_file, SimNodeConfig& config);
+
+}  // namespace mlm::sim

@@ -1,0 +1,60 @@
+// Every shipped config and world file loads through the loader its node uses.
+#include "multilevel_mapping/base_station/node_config.hpp"
+#include "multilevel_mapping/follower/node_config.hpp"
+#include "multilevel_mapping/sim/node_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace mlm {
+namespace {
+
+const std::string kSource = MLM_SOURCE_DIR;
+
+TEST(ConfigFiles, FollowerYamlLoads) {
+  ConfigReader reader = ConfigReader::fromFile(kSource + "/config/follower.yaml");
+  follower::FollowerNodeConfig config;
+  follower::loadFollowerNodeConfig(reader, "follower", config);
+  EXPECT_EQ(config.map_frame, "follower/map");
+  EXPECT_DOUBLE_EQ(config.mapper.resolution_m, 0.05);
+}
+
+TEST(ConfigFiles, BaseStationYamlLoads) {
+  ConfigReader reader = ConfigReader::fromFile(kSource + "/config/base_station.yaml");
+  base_station::BaseStationNodeConfig config;
+  base_station::loadBaseStationNodeConfig(reader, config);
+  EXPECT_EQ(config.robots, std::vector<std::string>{"follower"});
+}
+
+TEST(ConfigFiles, SimYamlLoads) {
+  ConfigReader reader = ConfigReader::fromFile(kSource + "/config/sim.yaml");
+  sim::SimNodeConfig config;
+  sim::loadSimNodeConfig(reader, false, config);
+  EXPECT_EQ(config.sim.lidar2d.beams, 720);
+  EXPECT_EQ(config.sim.seed, 1u);
+}
+
+TEST(ConfigFiles, EveryBuiltInWorldLoads) {
+  int worlds = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kSource + "/sim/worlds")) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(sim::loadWorld(entry.path().string())) << entry.path();
+    ++worlds;
+  }
+  EXPECT_GE(worlds, 1);
+}
+
+TEST(ConfigFiles, AMisspelledParameterIsNamed) {
+  ConfigReader reader = ConfigReader::fromString("mapper: {resolution: 0.1}", "follower params");
+  follower::FollowerNodeConfig config;
+  try {
+    follower::loadFollowerNodeConfig(reader, "follower", config);
+    FAIL() << "misspelled key accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "follower params: mapper: resolution: unknown key");
+  }
+}
+
+}  // namespace
+}  // namespace mlm
