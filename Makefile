@@ -1,0 +1,28 @@
+# The interface people and scripts rely on: make demo, make test, make eval, make bench.
+SHELL := /bin/bash
+export PATH := /usr/bin:$(PATH)
+
+.PHONY: all deps build test demo eval bench clean
+all: build
+
+deps:
+	@scripts/install_deps.sh
+
+build: deps
+	@scripts/build.sh
+
+test: build
+	@scripts/run_tests.sh
+
+demo: build
+	@scripts/demo.sh
+
+# make eval WORLDS="two_level_ramp /path/to/world.yaml" runs only those.
+eval: build
+	@scripts/eval.sh $(WORLDS)
+
+bench: build
+	@scripts/bench.sh
+
+clean:
+	rm -rf build

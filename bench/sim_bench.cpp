@@ -1,0 +1,92 @@
+// Benchmarks of the simulator's 2D LiDAR and of the follower's per-scan mapping, on the default
+// world. Families: SimLidar2d/{ours (BVH), brute_force (every triangle per beam)},
+// FollowerScan/ours (dead reckoning + level gating + log-odds ray casting of one scan).
+#include "multilevel_mapping/follower/follower_mapper.hpp"
+#include "multilevel_mapping/sim/simulator.hpp"
+
+#include <benchmark/benchmark.h>
+
+namespace {
+
+const mlm::sim::World& defaultWorld() {
+  static const mlm::sim::World world =
+      mlm::sim::loadWorld(MLM_SOURCE_DIR "/sim/worlds/two_level_ramp.yaml");
+  return world;
+}
+
+// Robot poses along the first part of the follower's route, with a frame each.
+const std::vector<mlm::sim::RobotFrame>& routeFrames() {
+  static const std::vector<mlm::sim::RobotFrame> frames = [] {
+    mlm::sim::Simulator simulator(defaultWorld(), mlm::sim::SimConfig{});
+    std::vector<mlm::sim::RobotFrame> all;
+    for (int i = 0; i < 300 && !simulator.done(); ++i) all.push_back(simulator.step().front());
+    return all;
+  }();
+  return frames;
+}
+
+const mlm::sim::RayCaster& caster() {
+  static const mlm::sim::RayCaster instance(mlm::sim::buildWorldMesh(defaultWorld()));
+  return instance;
+}
+
+void SimLidar2d_ours(benchmark::State& state) {
+  const mlm::sim::Lidar2dConfig config;
+  std::mt19937_64 rng(1);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& frame = routeFrames()[i++ % routeFrames().size()];
+    benchmark::DoNotOptimize(mlm::sim::simulateScan(caster(), frame.T_world_base, config, 0.0, rng));
+  }
+  state.SetItemsProcessed(state.iterations() * config.beams);
+}
+
+void SimLidar2d_brute_force(benchmark::State& state) {
+  const mlm::sim::Lidar2dConfig config;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& frame = routeFrames()[i++ % routeFrames().size()];
+    const mlm::Vector3 origin = frame.T_world_base * mlm::Vector3(0, 0, config.mount_height_m);
+    for (int beam = 0; beam < config.beams; ++beam) {
+      const double angle = config.angle_min_rad + beam * config.angle_increment_rad;
+      const mlm::Vector3 direction =
+          frame.T_world_base.linear() * mlm::Vector3(std::cos(angle), std::sin(angle), 0.0);
+      benchmark::DoNotOptimize(caster().castBruteForce(origin, direction, config.range_max_m));
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * config.beams);
+}
+
+void FollowerScan_ours(benchmark::State& state) {
+  const auto& frames = routeFrames();
+  std::optional<mlm::follower::FollowerMapper> mapper;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    if (i % frames.size() == 0) {
+      state.PauseTiming();
+      mapper.emplace(mlm::follower::FollowerMapperConfig{});
+      state.ResumeTiming();
+    }
+    const auto& frame = frames[i++ % frames.size()];
+    mlm::follower::SyncedScan input;
+    input.scan.stamp_s = frame.stamp_s;
+    input.scan.angle_min_rad = frame.scan.angle_min_rad;
+    input.scan.angle_increment_rad = frame.scan.angle_increment_rad;
+    input.scan.range_min_m = frame.scan.range_min_m;
+    input.scan.range_max_m = frame.scan.range_max_m;
+    input.scan.ranges_m = frame.scan.ranges_m;
+    input.T_odom_base = frame.T_odom_base;
+    const mlm::Vector3 rpy = mlm::rollPitchYawOf(frame.T_world_base);
+    input.attitude = {rpy.x(), rpy.y()};
+    benchmark::DoNotOptimize(mapper->processScan(input));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+}  // namespace
+
+BENCHMARK(SimLidar2d_ours)->Name("SimLidar2d/ours")->Unit(benchmark::kMicrosecond);
+BENCHMARK(SimLidar2d_brute_force)->Name("SimLidar2d/brute_force")->Unit(benchmark::kMicrosecond);
+BENCHMARK(FollowerScan_ours)->Name("FollowerScan/ours")->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();

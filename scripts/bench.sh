@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Runs every benchmark suite; JSON in output/bench/<suite>.json, the console table on stdout.
+# Quote medians: the suites repeat each benchmark and report median and spread.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+out="${MLM_ROOT}/output/bench"
+mkdir -p "${out}"
+for suite in sim_bench; do
+  echo "bench: ${suite}"
+  "${MLM_BUILD_DIR}/devel/lib/multilevel_mapping/${suite}" --benchmark_repetitions=5 \
+    --benchmark_report_aggregates_only=true --benchmark_out="${out}/${suite}.json" \
+    --benchmark_out_format=json "$@"
+done

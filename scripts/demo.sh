@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Runs the demo on a world (default two_level_ramp) end to end and prints the results table.
+#   scripts/demo.sh [world name or world file] [seed] [output dir]
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+world="${1:-two_level_ramp}"
+seed="${2:-1}"
+if [ -f "${world}" ]; then
+  world_file="$(cd "$(dirname "${world}")" && pwd)/$(basename "${world}")"
+  name="$(basename "${world}" .yaml)"
+else
+  world_file="${MLM_ROOT}/sim/worlds/${world}.yaml"
+  name="${world}"
+  [ -f "${world_file}" ] || { echo "demo: no built-in world '${world}' (see sim/worlds/)" >&2; exit 2; }
+fi
+output_dir="${3:-${MLM_ROOT}/output/${name}}"
+rm -rf "${output_dir}"
+mkdir -p "${output_dir}"
+# Each run gets its own ROS master on a free port, so a demo never talks to another one.
+port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])')
+export ROS_MASTER_URI="http://localhost:${port}"
+export ROS_HOME="${output_dir}/ros"
+echo "demo: world ${name}, seed ${seed}, outputs in ${output_dir}"
+roslaunch -p "${port}" multilevel_mapping demo.launch world_file:="${world_file}" seed:="${seed}" \
+  output_dir:="${output_dir}" > "${output_dir}/roslaunch.log" 2>&1 &
+launch_pid=$!
+# Progress lines from the simulator while it runs.
+tail -n +1 -f "${output_dir}/roslaunch.log" --pid "${launch_pid}" | grep --line-buffered -E "\[sim\] |base_station: |WARN|ERROR|FATAL" || true
+wait "${launch_pid}" || true
+if [ ! -f "${output_dir}/report.json" ]; then
+  echo "demo: the run wrote no report; see ${output_dir}/roslaunch.log" >&2
+  exit 1
+fi
+/usr/bin/python3 "${MLM_ROOT}/scripts/print_report.py" "${output_dir}/report.json"

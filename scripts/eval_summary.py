@@ -1,0 +1,35 @@
+"""Writes output/eval/summary.md from the reports of an eval run and prints it."""
+import json
+import sys
+
+
+def fmt(value, digits=3):
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def main(out_path, report_paths):
+    lines = ["# Evaluation summary", "",
+             "ATE RMSE [m] per robot and axis against the simulator's ground truth; "
+             "a dash is a figure the run did not measure.", "",
+             "| world | seed | robot | ATE x | ATE y | ATE z | ATE xyz | poses | levels | "
+             "sim time [s] | wall time [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for path in report_paths:
+        with open(path) as f:
+            report = json.load(f)
+        for name, robot in sorted(report.get("robots", {}).items()):
+            ate = robot.get("ate_rmse_m", {})
+            lines.append("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+                report.get("world", "?"), report.get("seed", "-"), name,
+                fmt(ate.get("x")), fmt(ate.get("y")), fmt(ate.get("z")), fmt(ate.get("xyz")),
+                robot.get("samples", "-"),
+                ",".join(str(level) for level in robot.get("levels_visited", [])) or "-",
+                fmt(report.get("sim_time_s"), 1), fmt(report.get("wall_time_s"), 1)))
+    text = "\n".join(lines) + "\n"
+    with open(out_path, "w") as f:
+        f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2:])

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Installs every Debian package multilevel_mapping builds, tests and runs with. Idempotent and
+# quiet when everything is there; works as root or as a user with sudo.
+set -euo pipefail
+
+PACKAGES=(
+  # build tools
+  cmake make g++ ccache
+  # ROS 1 from Debian's own packages
+  catkin ros-base-dev ros-message-generation ros-message-runtime
+  libroscpp-dev librostest-dev python3-rostest python3-roslaunch python3-rospy
+  libstd-msgs-dev libstd-srvs-dev libnav-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev
+  libros-rosgraph-msgs-dev libtf2-dev libtf2-ros-dev libtf2-msgs-dev
+  python3-rosnode python3-rostopic
+  # core libraries
+  libeigen3-dev libyaml-cpp-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev googletest libbenchmark-dev
+  python3-yaml python3-numpy
+)
+
+missing=()
+for pkg in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$pkg")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "install_deps: installing ${#missing[@]} Debian packages: ${missing[*]}"
+if [ "$(id -u)" -eq 0 ]; then
+  SUDO=()
+elif command -v sudo >/dev/null 2>&1; then
+  SUDO=(sudo)
+else
+  echo "install_deps: not root and no sudo: install these packages by hand: ${missing[*]}" >&2
+  exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+# A fresh machine has no package lists yet; a stale list may name versions no longer served.
+"${SUDO[@]}" apt-get update -q >/dev/null
+"${SUDO[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}" >/dev/null
+echo "install_deps: done"

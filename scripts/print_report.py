@@ -1,0 +1,36 @@
+"""Prints a run's report.json as a short results table, and the files the run wrote."""
+import json
+import os
+import sys
+
+
+def main(path):
+    with open(path) as f:
+        report = json.load(f)
+    folder = os.path.dirname(os.path.abspath(path))
+    print(f"\nworld {report.get('world', '?')}, seed {report.get('seed', '?')}: "
+          f"{report.get('sim_time_s', float('nan')):.1f} s simulated in "
+          f"{report.get('wall_time_s', float('nan')):.1f} s wall time")
+    print(f"{'robot':<12} {'ATE x [m]':>10} {'ATE y [m]':>10} {'ATE z [m]':>10} "
+          f"{'ATE xyz [m]':>12} {'poses':>7} {'levels':>8} {'kB sent':>9}")
+    for name, robot in sorted(report.get("robots", {}).items()):
+        ate = robot.get("ate_rmse_m", {})
+        cell = lambda key: f"{ate[key]:.3f}" if key in ate else "-"
+        levels = ",".join(str(level) for level in robot.get("levels_visited", []))
+        sent = report.get("bytes_sent", {}).get(name)
+        print(f"{name:<12} {cell('x'):>10} {cell('y'):>10} {cell('z'):>10} {cell('xyz'):>12} "
+              f"{robot.get('samples', '-'):>7} {levels:>8} "
+              f"{(f'{sent / 1000:.0f}' if sent is not None else '-'):>9}")
+    for module, stats in sorted(report.get("timings_ms", {}).items()):
+        print(f"timing {module}: median {stats['median']:.2f} ms, p99 {stats['p99']:.2f} ms "
+              f"over {stats.get('count', '?')}")
+    print(f"\noutputs in {folder}:")
+    for root, _, files in sorted(os.walk(folder)):
+        if os.path.basename(root) == "ros" or "/ros/" in root:
+            continue
+        for name in sorted(files):
+            print("  " + os.path.relpath(os.path.join(root, name), folder))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])

@@ -1,0 +1,12 @@
+# rostests: whole pipelines under roslaunch. Unit tests are registered beside their libraries.
+add_executable(demo_outputs_test demo_outputs_test.cpp)
+target_link_libraries(demo_outputs_test PRIVATE mlm_sim_core mlm_common yaml-cpp GTest::gtest
+                      ${catkin_LIBRARIES})
+target_include_directories(demo_outputs_test SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+mlm_target_options(demo_outputs_test)
+
+add_rostest(demo_two_level_ramp.test
+  ARGS output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_two_level_ramp
+  DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
+
+mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_base_station_core)

@@ -1,0 +1,142 @@
+// rostest node: waits for the demo's export and checks it against the world it simulated.
+// - occupied cells of the ground-floor map lie on the world's surfaces at the 2D LiDAR height
+//   (within `wall_tolerance_m`) for at least `min_on_wall_fraction` of them;
+// - report.json holds the ATE that an independent computation gets from the exported TUM files.
+#include "multilevel_mapping/common/map_io.hpp"
+#include "multilevel_mapping/common/trajectory.hpp"
+#include "multilevel_mapping/sim/mesh.hpp"
+#include "multilevel_mapping/sim/segment_distance.hpp"
+#include "multilevel_mapping/sim/world.hpp"
+
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Params {
+  std::string output_dir;
+  std::string world_file;
+  double timeout_s = 600.0;
+  double scan_height_m = 0.3;
+  double wall_tolerance_m = 0.15;
+  double min_on_wall_fraction = 0.9;
+};
+Params g_params;
+
+// Per-axis RMSE after nearest-stamp association within 20 ms, written out here on purpose
+// instead of calling mlm::computeAte: the check must not share the code it checks.
+std::array<double, 4> independentAte(const mlm::Trajectory& estimate, const mlm::Trajectory& truth,
+                                     std::size_t* samples) {
+  std::array<double, 4> sum{0, 0, 0, 0};
+  *samples = 0;
+  std::size_t j = 0;
+  for (const auto& e : estimate) {
+    while (j + 1 < truth.size() &&
+           std::abs(truth[j + 1].stamp_s - e.stamp_s) <= std::abs(truth[j].stamp_s - e.stamp_s)) {
+      ++j;
+    }
+    if (truth.empty() || std::abs(truth[j].stamp_s - e.stamp_s) > 0.02) continue;
+    const mlm::Vector3 d = e.pose.translation() - truth[j].pose.translation();
+    for (int axis = 0; axis < 3; ++axis) sum[axis] += d[axis] * d[axis];
+    sum[3] += d.squaredNorm();
+    ++*samples;
+  }
+  for (double& s : sum) s = *samples ? std::sqrt(s / *samples) : 0.0;
+  return sum;
+}
+
+class DemoOutputs : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const fs::path report = fs::path(g_params.output_dir) / "report.json";
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(g_params.timeout_s);
+    while (!fs::exists(report) && ros::WallTime::now() < deadline && ros::ok()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
+  fs::path out(const std::string& name) const { return fs::path(g_params.output_dir) / name; }
+};
+
+TEST_F(DemoOutputs, ReportWasWritten) {
+  ASSERT_TRUE(fs::exists(out("report.json")))
+      << "no report.json in " << g_params.output_dir << " after " << g_params.timeout_s << " s";
+  const YAML::Node report = YAML::LoadFile(out("report.json").string());
+  for (const char* key : {"world", "seed", "sim_time_s", "wall_time_s", "robots", "bytes_sent",
+                          "timings_ms"}) {
+    EXPECT_TRUE(report[key].IsDefined()) << "report.json lacks " << key;
+  }
+  const YAML::Node follower = report["robots"]["follower"];
+  ASSERT_TRUE(follower.IsDefined());
+  const auto levels = follower["levels_visited"].as<std::vector<int>>();
+  EXPECT_EQ(levels, (std::vector<int>{0, 1})) << "the follower should have mapped both levels";
+  EXPECT_GT(report["bytes_sent"]["follower"].as<long long>(), 0);
+  EXPECT_TRUE(fs::exists(out("map_level_0.pgm")));
+  EXPECT_TRUE(fs::exists(out("map_level_1.yaml")));
+}
+
+TEST_F(DemoOutputs, GroundFloorMapLiesOnTheWorldsWalls) {
+  ASSERT_TRUE(fs::exists(out("map_level_0.yaml")));
+  const mlm::sim::World world = mlm::sim::loadWorld(g_params.world_file);
+  const double level0_height = world.levels.front().height_m;
+  const mlm::sim::SegmentDistance walls(
+      mlm::sim::sliceMesh(mlm::sim::buildWorldMesh(world), level0_height + g_params.scan_height_m));
+  const mlm::LoadedMap map = mlm::readMap(out("map_level_0.yaml").string());
+  std::size_t occupied = 0;
+  std::size_t on_wall = 0;
+  for (int row = 0; row < map.grid.height(); ++row) {
+    for (int col = 0; col < map.grid.width(); ++col) {
+      const mlm::CellIndex cell(col, row);
+      if (map.grid.state(cell) != mlm::CellState::kOccupied) continue;
+      ++occupied;
+      on_wall += walls.distanceM(map.grid.cellCenter(cell)) <= g_params.wall_tolerance_m;
+    }
+  }
+  ASSERT_GT(occupied, 100u);
+  const double fraction = static_cast<double>(on_wall) / static_cast<double>(occupied);
+  std::printf("[ demo ] level 0: %zu occupied cells, %.1f %% within %.2f m of a wall\n", occupied,
+              100.0 * fraction, g_params.wall_tolerance_m);
+  EXPECT_GE(fraction, g_params.min_on_wall_fraction);
+}
+
+TEST_F(DemoOutputs, ReportAteMatchesTheExportedTrajectories) {
+  ASSERT_TRUE(fs::exists(out("report.json")));
+  const YAML::Node ate = YAML::LoadFile(out("report.json").string())["robots"]["follower"];
+  const mlm::Trajectory estimate = mlm::readTum(out("trajectories/follower_estimate.tum").string());
+  const mlm::Trajectory truth = mlm::readTum(out("trajectories/follower_ground_truth.tum").string());
+  std::size_t samples = 0;
+  const auto rmse = independentAte(estimate, truth, &samples);
+  ASSERT_GT(samples, 100u);
+  EXPECT_EQ(ate["samples"].as<std::size_t>(), samples);
+  const char* axes[] = {"x", "y", "z", "xyz"};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(ate["ate_rmse_m"][axes[i]].as<double>(), rmse[i], 1e-6) << axes[i];
+  }
+  std::printf("[ demo ] follower ATE RMSE x %.3f y %.3f z %.3f xyz %.3f m over %zu poses\n",
+              rmse[0], rmse[1], rmse[2], rmse[3], samples);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "demo_outputs_test");
+  ros::NodeHandle private_nh("~");
+  private_nh.getParam("output_dir", g_params.output_dir);
+  private_nh.getParam("world_file", g_params.world_file);
+  private_nh.param("timeout_s", g_params.timeout_s, g_params.timeout_s);
+  private_nh.param("scan_height_m", g_params.scan_height_m, g_params.scan_height_m);
+  private_nh.param("wall_tolerance_m", g_params.wall_tolerance_m, g_params.wall_tolerance_m);
+  private_nh.param("min_on_wall_fraction", g_params.min_on_wall_fraction,
+                   g_params.min_on_wall_fraction);
+  // A report left by an earlier run would pass for this one's: start from an empty folder. The
+  // base station writes nothing before the run ends, so this races with nothing.
+  std::error_code ignored;
+  fs::remove_all(g_params.output_dir, ignored);
+  return RUN_ALL_TESTS();
+}
