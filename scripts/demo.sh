@@ -31,4 +31,7 @@ if [ ! -f "${output_dir}/report.json" ]; then
   echo "demo: the run wrote no report; see ${output_dir}/roslaunch.log" >&2
   exit 1
 fi
+# Map figures against the world's surfaces (the simulator's ground truth) go into the report.
+"${MLM_BUILD_DIR}/devel/lib/multilevel_mapping/mlm_evaluate_maps" "${world_file}" "${output_dir}" \
+  | /usr/bin/python3 "${MLM_ROOT}/scripts/add_map_metrics.py" "${output_dir}/report.json"
 /usr/bin/python3 "${MLM_ROOT}/scripts/print_report.py" "${output_dir}/report.json"

@@ -14,6 +14,10 @@ def main(out_path, report_paths):
              "| world | seed | robot | ATE x | ATE y | ATE z | ATE xyz | poses | levels | "
              "sim time [s] | wall time [s] |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    map_lines = ["", "Share of a level map's occupied cells within 0.1 m of the world's surfaces "
+                 "at the 2D LiDAR height.", "",
+                 "| world | level | occupied cells | within 0.1 m | within 0.15 m |",
+                 "|---|---|---|---|---|"]
     for path in report_paths:
         with open(path) as f:
             report = json.load(f)
@@ -25,7 +29,12 @@ def main(out_path, report_paths):
                 robot.get("samples", "-"),
                 ",".join(str(level) for level in robot.get("levels_visited", [])) or "-",
                 fmt(report.get("sim_time_s"), 1), fmt(report.get("wall_time_s"), 1)))
-    text = "\n".join(lines) + "\n"
+        for level, figures in sorted(report.get("map", {}).items()):
+            map_lines.append("| {} | {} | {} | {} | {} |".format(
+                report.get("world", "?"), level, figures["occupied_cells"],
+                fmt(figures["occupied_within_0_1m_of_wall"]),
+                fmt(figures["occupied_within_0_15m_of_wall"])))
+    text = "\n".join(lines + map_lines) + "\n"
     with open(out_path, "w") as f:
         f.write(text)
     print(text)

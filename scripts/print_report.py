@@ -21,6 +21,10 @@ def main(path):
         print(f"{name:<12} {cell('x'):>10} {cell('y'):>10} {cell('z'):>10} {cell('xyz'):>12} "
               f"{robot.get('samples', '-'):>7} {levels:>8} "
               f"{(f'{sent / 1000:.0f}' if sent is not None else '-'):>9}")
+    for level, figures in sorted(report.get("map", {}).items()):
+        print(f"map level {level}: {figures['occupied_cells']} occupied cells, "
+              f"{100 * figures['occupied_within_0_1m_of_wall']:.1f} % within 0.1 m and "
+              f"{100 * figures['occupied_within_0_15m_of_wall']:.1f} % within 0.15 m of a wall")
     for module, stats in sorted(report.get("timings_ms", {}).items()):
         print(f"timing {module}: median {stats['median']:.2f} ms, p99 {stats['p99']:.2f} ms "
               f"over {stats.get('count', '?')}")
