@@ -20,6 +20,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <chrono>
+#include <optional>
 
 namespace mlm::follower {
 namespace topics {
@@ -92,9 +93,16 @@ class FollowerNode {
   }
 
   void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
-    // At the end of a simulated run every grid goes out at once, so the base station's export
-    // holds every scan.
-    if (msg->done && !final_published_) {
+    // At the end of a simulated run every grid goes out once the last scan is in, so the base
+    // station's export holds every scan.
+    if (msg->done && !final_stamp_) {
+      final_stamp_ = msg->header.stamp;
+      publishFinalGridsIfDue();
+    }
+  }
+
+  void publishFinalGridsIfDue() {
+    if (final_stamp_ && !final_published_ && last_stamp_ >= *final_stamp_) {
       final_published_ = true;
       publishGrids();
     }
@@ -135,6 +143,7 @@ class FollowerNode {
                  result.level, result.T_map_base.translation().z());
       }
       if ((stamp - last_grid_publish_).toSec() >= config_.publish_period_s) publishGrids();
+      publishFinalGridsIfDue();
       acknowledge(stamp);
     }
   }
@@ -195,6 +204,7 @@ class FollowerNode {
   std::optional<FollowerMapper> mapper_;
   ScanSynchronizer sync_;
   bool lidar_mount_ = false;
+  std::optional<ros::Time> final_stamp_;  // end of the simulated run, once reported
   bool final_published_ = false;
   ros::Time last_stamp_;
   ros::Time last_grid_publish_;
