@@ -2,6 +2,7 @@
 #include "multilevel_mapping/base_station/node_config.hpp"
 #include "multilevel_mapping/follower/node_config.hpp"
 #include "multilevel_mapping/sim/node_config.hpp"
+#include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -48,12 +49,8 @@ TEST(ConfigFiles, EveryBuiltInWorldLoads) {
 TEST(ConfigFiles, AMisspelledParameterIsNamed) {
   ConfigReader reader = ConfigReader::fromString("mapper: {resolution: 0.1}", "follower params");
   follower::FollowerNodeConfig config;
-  try {
-    follower::loadFollowerNodeConfig(reader, "follower", config);
-    FAIL() << "misspelled key accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "follower params: mapper: resolution: unknown key");
-  }
+  EXPECT_EQ(test::inputErrorOf([&] { follower::loadFollowerNodeConfig(reader, "follower", config); }),
+            "follower params: mapper: resolution: unknown key");
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "multilevel_mapping/common/config.hpp"
 
 #include "multilevel_mapping/common/errors.hpp"
+#include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,18 +18,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string inputErrorOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no InputError thrown>";
-}
-
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+using test::has;
+using test::inputErrorOf;
 
 struct Settings {
   double range_m = 30.0;

@@ -1,4 +1,5 @@
 #include "multilevel_mapping/follower/follower_mapper.hpp"
+#include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -128,12 +129,8 @@ TEST(FollowerMapper, ConfigRejectsUnknownKeysAndBadValues) {
   ConfigReader unknown = ConfigReader::fromString("resolution_m: 0.1\nresoluton: 2", "f.yaml");
   EXPECT_THROW(loadFollowerMapperConfig(unknown, config), InputError);
   ConfigReader bad = ConfigReader::fromString("resolution_m: -1", "f.yaml");
-  try {
-    loadFollowerMapperConfig(bad, config);
-    FAIL() << "negative resolution accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("f.yaml: resolution_m"), std::string::npos) << e.what();
-  }
+  const std::string error = test::inputErrorOf([&] { loadFollowerMapperConfig(bad, config); });
+  EXPECT_TRUE(test::has(error, "f.yaml: resolution_m: must be positive")) << error;
 }
 
 }  // namespace

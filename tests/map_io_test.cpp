@@ -1,6 +1,7 @@
 #include "multilevel_mapping/common/map_io.hpp"
 
 #include "multilevel_mapping/common/errors.hpp"
+#include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -50,19 +51,8 @@ class MapIoTest : public ::testing::Test {
   fs::path dir_;
 };
 
-// The message of the InputError that `action` throws, or a note that it threw none.
-std::string inputErrorOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no InputError thrown>";
-}
-
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+using test::has;
+using test::inputErrorOf;
 
 std::string pgmP5(int width, int height, const std::string& pixels) {
   return "P5\n" + std::to_string(width) + " " + std::to_string(height) + "\n255\n" + pixels;

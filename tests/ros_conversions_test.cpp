@@ -1,4 +1,5 @@
 #include "multilevel_mapping/ros/ros_conversions.hpp"
+#include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -42,12 +43,9 @@ TEST(RosConversions, GridWithWrongDataSizeIsAnInputError) {
   msg.info.height = 3;
   msg.info.resolution = 0.05f;
   msg.data.resize(8);
-  try {
-    fromOccupancyGridMsg(msg, LogOddsModel{}, "/follower/level_grid");
-    FAIL() << "accepted a grid with 8 cells for 3x3";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/follower/level_grid"), std::string::npos);
-  }
+  const std::string error =
+      test::inputErrorOf([&] { fromOccupancyGridMsg(msg, LogOddsModel{}, "/follower/level_grid"); });
+  EXPECT_EQ(error, "/follower/level_grid: grid data has 8 cells, info says 3x3");
 }
 
 TEST(RosConversions, ParametersBecomeAConfigReader) {

@@ -1,6 +1,7 @@
 #include "multilevel_mapping/common/trajectory.hpp"
 
 #include "multilevel_mapping/common/errors.hpp"
+#include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -35,18 +36,8 @@ class TrajectoryTest : public ::testing::Test {
   fs::path dir_;
 };
 
-std::string inputErrorOf(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no InputError thrown>";
-}
-
-bool has(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+using test::has;
+using test::inputErrorOf;
 
 TEST_F(TrajectoryTest, RoundTripIsExactTo1e9) {
   Trajectory trajectory;

@@ -1,5 +1,6 @@
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/sim/world.hpp"
+#include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -33,12 +34,7 @@ robots:
 )";
 
 std::string errorOf(const std::string& yaml) {
-  try {
-    parseWorld(yaml, kSource);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::inputErrorOf([&] { parseWorld(yaml, kSource); });
 }
 
 // The message names the file, the entry and the problem.
