@@ -2,6 +2,7 @@
 add_library(mlm_common
   src/occupancy_grid.cpp
   src/map_io.cpp
+  src/pgm.cpp
   src/trajectory.cpp
   src/metrics.cpp
   src/config.cpp)
