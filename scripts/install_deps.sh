@@ -13,7 +13,7 @@ PACKAGES=(
   libros-rosgraph-msgs-dev libtf2-dev libtf2-ros-dev libtf2-msgs-dev
   python3-rosnode python3-rostopic
   # core libraries
-  libeigen3-dev libyaml-cpp-dev
+  libeigen3-dev libyaml-cpp-dev libembree-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3-yaml python3-numpy

@@ -20,6 +20,8 @@ struct Triangle {
   Vector3 c;  ///< [m]
   SurfaceClass surface = SurfaceClass::kWall;
   LevelId level = 0;  ///< level the solid belongs to; a ramp's is the lower of its two levels
+  std::uint16_t material = 0;  ///< index into World::materials (0: the default material)
+  std::int32_t ramp = -1;      ///< index into World::ramps for every face of a ramp, else -1
 };
 
 /// Meshes a checked world:

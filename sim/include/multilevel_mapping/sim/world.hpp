@@ -4,6 +4,7 @@
 
 #include "multilevel_mapping/common/types.hpp"
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,18 @@ struct RobotSpec {
   OdometryNoise odometry_noise;
 };
 
+/// Procedural surface pattern for the camera.
+enum class Texture : std::uint8_t { kPlain, kChecker, kStripes, kNoise };
+
+/// How a surface looks to the camera and to the 3D LiDAR's intensity channel.
+struct Material {
+  std::string name = "default";          ///< referenced by `material:` keys
+  Vector3 color{0.7, 0.7, 0.7};          ///< linear RGB albedo, each in [0, 1]
+  Texture texture = Texture::kPlain;     ///< pattern modulating the colour
+  double texture_scale_m = 0.5;          ///< period of the pattern [m], > 0
+  double reflectivity = 0.5;             ///< LiDAR reflectivity in [0, 1]
+};
+
 /// A whole world as loaded and checked by `parseWorld`.
 struct World {
   std::string name;    ///< world name
@@ -84,6 +97,7 @@ struct World {
   std::vector<WallSpec> walls;
   std::vector<BoxSpec> boxes;
   std::vector<RobotSpec> robots;
+  std::vector<Material> materials{Material{}};  ///< [0] is the default material
 
   /// The level with this id; nullptr when there is none.
   const LevelSpec* findLevel(LevelId id) const;
