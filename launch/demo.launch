@@ -1,15 +1,24 @@
 <!-- Everything on one machine: the simulator, the follower in /follower, the base station.
-     The run ends by itself when the route is done; outputs go to output_dir. -->
+     The run ends by itself when the route is done; outputs go to output_dir.
+     Lockstep (default): as fast as the pipeline allows, the same result on any machine.
+     rviz:=true: free-running at realtime_factor (1.0) with rviz showing maps, scans and poses. -->
 <launch>
   <arg name="world" default="two_level_ramp"/>
   <arg name="world_file" default="$(find multilevel_mapping)/sim/worlds/$(arg world).yaml"/>
   <arg name="seed" default="1"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/$(arg world)"/>
   <arg name="exit_when_done" default="true"/>
+  <arg name="rviz" default="false"/>
+  <arg name="lockstep" default="$(eval not arg('rviz'))"/>
+  <arg name="realtime_factor" default="$(eval 1.0 if arg('rviz') else 0.0)"/>
 
   <include file="$(find multilevel_mapping)/launch/sim.launch">
     <arg name="world_file" value="$(arg world_file)"/>
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="lockstep" value="$(arg lockstep)"/>
+    <arg name="realtime_factor" value="$(arg realtime_factor)"/>
+    <arg name="lockstep_acks" value="[/follower/frame_done, /base_station/frame_done]"/>
+    <arg name="wait_for_topics" value="[/follower/ground_truth]"/>
   </include>
   <include file="$(find multilevel_mapping)/launch/follower.launch">
     <arg name="robot" value="follower"/>
@@ -19,4 +28,6 @@
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
   </include>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
+        args="-d $(find multilevel_mapping)/launch/demo.rviz"/>
 </launch>

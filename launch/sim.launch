@@ -4,6 +4,11 @@
   <arg name="world_file" default="$(find multilevel_mapping)/sim/worlds/$(arg world).yaml"/>
   <arg name="seed" default="1"/>
   <arg name="lockstep" default="true"/>
+  <arg name="realtime_factor" default="0.0"/>
+  <!-- Sim topics that need a subscriber before the first frame, e.g. "[/follower/ground_truth]" -->
+  <arg name="wait_for_topics" default="[]"/>
+  <!-- Acknowledgement topics lockstep waits on; [] means /<robot>/frame_done of every robot -->
+  <arg name="lockstep_acks" default="[]"/>
   <arg name="config" default="$(find multilevel_mapping)/config/sim.yaml"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="multilevel_mapping" type="sim_node" name="sim" output="screen">
@@ -11,5 +16,8 @@
     <param name="world_file" value="$(arg world_file)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="lockstep" value="$(arg lockstep)"/>
+    <param name="realtime_factor" value="$(arg realtime_factor)"/>
+    <rosparam param="wait_for_topics" subst_value="true">$(arg wait_for_topics)</rosparam>
+    <rosparam param="lockstep_acks" subst_value="true">$(arg lockstep_acks)</rosparam>
   </node>
 </launch>

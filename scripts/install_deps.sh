@@ -11,7 +11,7 @@ PACKAGES=(
   libroscpp-dev librostest-dev python3-rostest python3-roslaunch python3-rospy
   libstd-msgs-dev libstd-srvs-dev libnav-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev
   libros-rosgraph-msgs-dev libtf2-dev libtf2-ros-dev libtf2-msgs-dev
-  python3-rosnode python3-rostopic
+  python3-rosnode python3-rostopic python3-rosbag
   # core libraries
   libeigen3-dev libyaml-cpp-dev libembree-dev
   # tests and benchmarks

@@ -10,3 +10,6 @@ add_rostest(demo_two_level_ramp.test
   DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
 
 mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_base_station_core)
+
+# The pipeline on a recorded bag instead of the simulator.
+add_test(NAME replay_test COMMAND ${PROJECT_SOURCE_DIR}/tests/replay_test.sh ${CMAKE_BINARY_DIR})

@@ -54,6 +54,27 @@ TEST(ScanSynchronizer, DropsScansBeforeTheFirstSampleAndOutOfOrderInput) {
   EXPECT_EQ(sync.popReady().size(), 1u);
 }
 
+TEST(ScanSynchronizer, ScanArrivingAfterNewerSamplesStillMatches) {
+  // Replayed bags deliver each topic on its own connection: odometry and IMU of the next frame
+  // may come before the scan of this one.
+  ScanSynchronizer sync;
+  sync.addOdometry(0.0, makePose2(0.0, 0.0, 0.0));
+  sync.addAttitude(0.0, Attitude{});
+  sync.addScan(scanAt(0.0));
+  EXPECT_EQ(sync.popReady().size(), 1u);
+  sync.addOdometry(0.1, makePose2(1.0, 0.0, 0.0));
+  sync.addAttitude(0.1, Attitude{});
+  EXPECT_TRUE(sync.popReady().empty());
+  sync.addOdometry(0.2, makePose2(2.0, 0.0, 0.0));
+  sync.addAttitude(0.2, Attitude{});
+  EXPECT_TRUE(sync.popReady().empty());
+  sync.addScan(scanAt(0.1));
+  const auto ready = sync.popReady();
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_DOUBLE_EQ(ready[0].T_odom_base.translation().x(), 1.0);
+  EXPECT_EQ(sync.droppedScans(), 0u);
+}
+
 TEST(ScanSynchronizer, ScanWaitingTooLongIsDropped) {
   ScanSynchronizer sync(0.5);
   sync.addOdometry(0.0, Pose2::Identity());

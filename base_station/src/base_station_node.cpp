@@ -12,13 +12,16 @@
 
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+#include <std_msgs/Header.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/transform_broadcaster.h>
 
 #include <chrono>
 #include <map>
+#include <optional>
 
 namespace mlm::base_station {
 namespace topics {
@@ -31,12 +34,14 @@ constexpr char kInitialPose[] = "initial_pose";
 // Global.
 constexpr char kSimStatus[] = "/sim/status";
 constexpr char kMergedGrid[] = "merged_grid";
+constexpr char kFrameDone[] = "frame_done";  // in ~
+constexpr char kMapLevelPrefix[] = "map_level_";
 }  // namespace topics
 
 class BaseStationNode {
  public:
   BaseStationNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
-      : nh_(nh), start_(std::chrono::steady_clock::now()) {
+      : nh_(nh), private_nh_(private_nh), start_(std::chrono::steady_clock::now()) {
     loadConfig(private_nh);
     station_.emplace(config_.core);
     for (const std::string& robot : config_.robots) subscribeRobot(robot);
@@ -45,6 +50,7 @@ class BaseStationNode {
     export_srv_ = private_nh.advertiseService("export", &BaseStationNode::onExport, this);
     merge_timer_ = nh_.createWallTimer(ros::WallDuration(config_.merge_period_s),
                                        &BaseStationNode::onMergeTimer, this);
+    ready_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), &BaseStationNode::onReadyCheck, this);
   }
 
   /// Exports what has been gathered unless a finished run was exported already.
@@ -56,6 +62,8 @@ class BaseStationNode {
   struct RobotState {
     ros::Time last_grid_stamp;
     ros::Time last_pose_stamp;
+    bool has_pose = false;
+    ros::Subscriber pose_sub;
   };
 
   void loadConfig(ros::NodeHandle& private_nh) {
@@ -68,9 +76,9 @@ class BaseStationNode {
     subs_.push_back(nh_.subscribe<multilevel_mapping::LevelGrid>(
         ns + topics::kLevelGrid, 20,
         [this, robot](const multilevel_mapping::LevelGrid::ConstPtr& msg) { onGrid(robot, *msg); }));
-    subs_.push_back(nh_.subscribe<geometry_msgs::PoseStamped>(
+    robot_state_[robot].pose_sub = nh_.subscribe<geometry_msgs::PoseStamped>(
         ns + topics::kPose, 1000,
-        [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) { onPose(robot, *msg); }));
+        [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) { onPose(robot, *msg); });
     subs_.push_back(nh_.subscribe<multilevel_mapping::Timing>(
         ns + topics::kTiming, 20,
         [this, robot](const multilevel_mapping::Timing::ConstPtr& msg) { onTiming(robot, *msg); }));
@@ -105,6 +113,35 @@ class BaseStationNode {
     station_->addBytesReceived(robot, ros::serialization::serializationLength(msg));
     station_->addEstimate(robot, msg.header.stamp.toSec(), ros_conversions::fromPoseMsg(msg.pose));
     robot_state_[robot].last_pose_stamp = msg.header.stamp;
+    robot_state_[robot].has_pose = true;
+    acknowledge();
+  }
+
+  // Lockstep: the simulator may step on once the base station holds every robot's pose of the
+  // last frame. The acknowledgement topic is advertised only once every robot's pose topic is
+  // connected, so a simulator that waits for its publisher never starts before the base
+  // station can hear the first poses.
+  void onReadyCheck(const ros::WallTimerEvent&) {
+    for (const auto& [robot, state] : robot_state_) {
+      if (state.pose_sub.getNumPublishers() == 0) return;
+    }
+    ack_pub_ = private_nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
+    ready_timer_.stop();
+  }
+
+  void acknowledge() {
+    if (!ack_pub_) return;
+    std::optional<ros::Time> oldest;
+    for (const auto& [robot, state] : robot_state_) {
+      if (!state.has_pose) return;  // a robot not heard from yet holds the frame back
+      oldest = oldest ? std::min(*oldest, state.last_pose_stamp) : state.last_pose_stamp;
+    }
+    if (!oldest || (last_ack_stamp_ && *oldest <= *last_ack_stamp_)) return;
+    last_ack_stamp_ = *oldest;
+    std_msgs::Header ack;
+    ack.stamp = *oldest;
+    ack.frame_id = ros::this_node::getName();
+    ack_pub_.publish(ack);
   }
 
   void onTiming(const std::string& robot, const multilevel_mapping::Timing& msg) {
@@ -151,8 +188,21 @@ class BaseStationNode {
       msg.grid = ros_conversions::toOccupancyGridMsg(merged_level.grid, config_.map_frame,
                                                      last_sim_stamp_, merged_level.height_m);
       merged_pub_.publish(msg);
+      mapPublisher(level).publish(msg.grid);
     }
     if (sim_done_ && !exported_) finishIfComplete();
+  }
+
+  // map_level_<k>: the merged grid of level k as a plain OccupancyGrid, for rviz and
+  // map_server users; advertised when the level first appears.
+  ros::Publisher& mapPublisher(LevelId level) {
+    auto it = map_pubs_.find(level);
+    if (it == map_pubs_.end()) {
+      it = map_pubs_.emplace(level, nh_.advertise<nav_msgs::OccupancyGrid>(
+                                        std::string(topics::kMapLevelPrefix) + std::to_string(level),
+                                        1, true)).first;
+    }
+    return it->second;
   }
 
   void finishIfComplete() {
@@ -209,6 +259,7 @@ class BaseStationNode {
   }
 
   ros::NodeHandle nh_;
+  ros::NodeHandle private_nh_;
   BaseStationNodeConfig config_;
   std::optional<BaseStation> station_;
   std::chrono::steady_clock::time_point start_;
@@ -221,8 +272,12 @@ class BaseStationNode {
   std::vector<ros::Subscriber> subs_;
   ros::Subscriber status_sub_;
   ros::Publisher merged_pub_;
+  std::map<LevelId, ros::Publisher> map_pubs_;
   ros::ServiceServer export_srv_;
   ros::WallTimer merge_timer_;
+  ros::WallTimer ready_timer_;
+  ros::Publisher ack_pub_;
+  std::optional<ros::Time> last_ack_stamp_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
 };
 

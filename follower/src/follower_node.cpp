@@ -152,7 +152,7 @@ class FollowerNode {
   void acknowledge(const ros::Time& stamp) {
     std_msgs::Header done;
     done.stamp = stamp;
-    done.frame_id = config_.robot_id;
+    done.frame_id = ros::this_node::getName();
     done_pub_.publish(done);
   }
 

@@ -93,9 +93,16 @@ std::vector<SyncedScan> ScanSynchronizer::popReady() {
 }
 
 void ScanSynchronizer::trim(double oldest_needed_s) {
-  // Keep the last sample at or before the oldest scan still waiting, for interpolation.
-  while (odometry_.size() > 1 && odometry_[1].stamp_s <= oldest_needed_s) odometry_.pop_front();
-  while (attitude_.size() > 1 && attitude_[1].stamp_s <= oldest_needed_s) attitude_.pop_front();
+  // A scan can arrive after samples newer than it (each topic has its own connection), so keep
+  // max_wait_s of history behind the newest sample, and always the last sample at or before
+  // the oldest scan still waiting, for interpolation.
+  const auto trim_stream = [&](auto& samples) {
+    if (samples.empty()) return;
+    const double keep_from = std::min(oldest_needed_s, samples.back().stamp_s - max_wait_s_);
+    while (samples.size() > 1 && samples[1].stamp_s <= keep_from) samples.pop_front();
+  };
+  trim_stream(odometry_);
+  trim_stream(attitude_);
 }
 
 }  // namespace mlm::follower

@@ -53,11 +53,12 @@ class SimNode {
     }
     if (config_.lockstep) {
       for (const std::string& topic : config_.lockstep_acks) {
-        last_ack_[topic] = -1.0;
-        ack_subs_.push_back(nh_.subscribe<std_msgs::Header>(
+        acks_[topic].sub = nh_.subscribe<std_msgs::Header>(
             topic, 100, [this, topic](const std_msgs::Header::ConstPtr& msg) {
-              last_ack_[topic] = std::max(last_ack_[topic], msg->stamp.toSec());
-            }));
+              Ack& ack = acks_[topic];
+              ack.stamp_s = std::max(ack.stamp_s, msg->stamp.toSec());
+              ack.node = msg->frame_id;
+            });
       }
     }
   }
@@ -127,23 +128,50 @@ class SimNode {
     static_broadcaster_.sendTransform(static_mounts_);
   }
 
+  // Starts once every lockstep consumer is connected: its acknowledgement topic has a publisher
+  // and its robot's sensor topics a subscriber; `wait_for_topics` names other consumers (the
+  // base station's ground truth) that must not miss the first frames. After the timeout the
+  // run starts anyway, without the consumers that never came.
   void waitForSubscribers() {
+    std::vector<std::pair<std::string, const ros::Publisher*>> needed;
+    for (const auto& [name, io] : robots_) {
+      if (acks_.count("/" + name + "/" + topics::kFrameDone) == 0) continue;
+      for (const ros::Publisher* pub : {&io.scan, &io.odom, &io.imu}) needed.emplace_back(pub->getTopic(), pub);
+    }
+    const auto has_subscriber = [this](const std::string& topic) {
+      for (const auto& [name, io] : robots_) {
+        for (const ros::Publisher* pub : {&io.scan, &io.odom, &io.imu, &io.ground_truth}) {
+          if (pub->getTopic() == topic) return pub->getNumSubscribers() > 0;
+        }
+      }
+      return false;
+    };
     const ros::WallTime deadline =
         ros::WallTime::now() + ros::WallDuration(config_.wait_for_subscribers_s);
-    while (ros::ok() && ros::WallTime::now() < deadline) {
-      bool all = true;
-      for (const auto& [name, io] : robots_) {
-        all = all && io.scan.getNumSubscribers() > 0 && io.odom.getNumSubscribers() > 0 &&
-              io.ground_truth.getNumSubscribers() > 0;
+    const auto missing = [&] {
+      std::vector<std::string> out;
+      for (const auto& [topic, ack] : acks_) {
+        if (ack.sub.getNumPublishers() == 0) out.push_back("a publisher of " + topic);
       }
-      for (const ros::Subscriber& ack : ack_subs_) all = all && ack.getNumPublishers() > 0;
-      if (all) return;
+      for (const auto& [topic, pub] : needed) {
+        if (pub->getNumSubscribers() == 0) out.push_back("a subscriber of " + topic);
+      }
+      for (const std::string& topic : config_.wait_for_topics) {
+        if (!has_subscriber(topic)) out.push_back("a subscriber of " + topic);
+      }
+      return out;
+    };
+    while (ros::ok() && ros::WallTime::now() < deadline && !missing().empty()) {
       ros::spinOnce();
       ros::WallDuration(0.05).sleep();
     }
-    if (ros::ok()) {
-      ROS_WARN("[sim] not every robot topic has a subscriber after %.0f s: starting anyway",
+    for (const std::string& what : missing()) {
+      ROS_WARN("[sim] no %s after %.0f s: starting without it", what.c_str(),
                config_.wait_for_subscribers_s);
+    }
+    // Lockstep waits only for consumers that are there.
+    for (auto it = acks_.begin(); it != acks_.end();) {
+      it = it->second.sub.getNumPublishers() == 0 ? acks_.erase(it) : std::next(it);
     }
   }
 
@@ -152,12 +180,13 @@ class SimNode {
     while (ros::ok()) {
       ros::spinOnce();
       bool all = true;
-      for (const auto& [topic, stamp] : last_ack_) all = all && stamp >= t - 1e-6;
+      for (const auto& [topic, ack] : acks_) all = all && ack.stamp_s >= t - 1e-6;
       if (all) return;
       if (ros::WallTime::now() > deadline) {
-        for (const auto& [topic, stamp] : last_ack_) {
-          if (stamp < t - 1e-6) {
-            ROS_WARN("[sim] no acknowledgement on %s for t = %.2f s within %.0f s: going on",
+        for (const auto& [topic, ack] : acks_) {
+          if (ack.stamp_s < t - 1e-6) {
+            ROS_WARN("[sim] %s sent no acknowledgement on %s for t = %.2f s within %.0f s: "
+                     "going on without waiting", ack.node.empty() ? "its consumer" : ack.node.c_str(),
                      topic.c_str(), t, config_.lockstep_timeout_s);
           }
         }
@@ -194,8 +223,12 @@ class SimNode {
   SimNodeConfig config_;
   std::unique_ptr<Simulator> simulator_;
   std::map<std::string, RobotIo> robots_;
-  std::map<std::string, double> last_ack_;
-  std::vector<ros::Subscriber> ack_subs_;
+  struct Ack {
+    ros::Subscriber sub;
+    double stamp_s = -1.0;  // newest acknowledged frame
+    std::string node;       // who acknowledged it, for warnings
+  };
+  std::map<std::string, Ack> acks_;
   std::vector<geometry_msgs::TransformStamped> static_mounts_;
   ros::Publisher clock_pub_, status_pub_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;

@@ -1,0 +1,24 @@
+<!-- The follower and the base station on a recorded run: rosbag play with its clock instead of the
+     simulator (no lockstep). The bag needs /<robot>/{scan,odom,imu} and /tf_static; with
+     /<robot>/initial_pose the base station places the maps, with /<robot>/ground_truth it
+     reports ATE, and with /sim/status (a simulated run) it exports by itself at the end;
+     otherwise it exports when stopped (Ctrl-C) or on ~export. -->
+<launch>
+  <arg name="bag"/>
+  <arg name="rate" default="1.0"/>
+  <arg name="robot" default="follower"/>
+  <arg name="output_dir" default="$(find multilevel_mapping)/output/replay"/>
+  <arg name="exit_when_done" default="true"/>
+  <param name="/use_sim_time" value="true"/>
+  <!-- Waits until every recorded topic has a subscriber, so no first message is lost. -->
+  <node pkg="rosbag" type="play" name="player" output="screen"
+        args="--clock --wait-for-subscribers -r $(arg rate) $(arg bag)"/>
+  <include file="$(find multilevel_mapping)/launch/follower.launch">
+    <arg name="robot" value="$(arg robot)"/>
+  </include>
+  <include file="$(find multilevel_mapping)/launch/base_station.launch">
+    <arg name="robots" value="[$(arg robot)]"/>
+    <arg name="output_dir" value="$(arg output_dir)"/>
+    <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+  </include>
+</launch>

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The pipeline on a rosbag: records the demo's sensor topics on two_level_ramp, replays the bag
+# through the follower and the base station without the simulator (rosbag play --clock), and
+# checks that the replay gives the live run's maps bit for bit and its ATE within 0.5 mm.
+# Without lockstep the base station may miss the follower's first poses before its connection
+# to the follower is up (rosbag play waits only for the bag's own topics): at most 1 % of them.
+#   tests/replay_test.sh <build folder>
+set -euo pipefail
+export MLM_BUILD_DIR="$1"
+source "$(dirname "${BASH_SOURCE[0]}")/../scripts/env.sh"
+work="${MLM_BUILD_DIR}/replay_test"
+rm -rf "${work}"
+mkdir -p "${work}"
+export ROS_HOME="${work}/ros"
+
+free_port() { /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])'; }
+launch() {  # launch <log> <file> <args...>: its own master, so nothing else on the machine matters
+  local log="$1" port; shift
+  port=$(free_port)
+  ROS_MASTER_URI="http://localhost:${port}" timeout 600 roslaunch -p "${port}" multilevel_mapping "$@" \
+    > "${log}" 2>&1 || true
+}
+
+launch "${work}/record.log" record.launch bag:="${work}/run.bag" output_dir:="${work}/live"
+[ -f "${work}/run.bag" ] || { echo "FAIL: no bag recorded; see ${work}/record.log"; exit 1; }
+[ -f "${work}/live/report.json" ] || { echo "FAIL: the live run wrote no report"; exit 1; }
+launch "${work}/replay.log" replay.launch bag:="${work}/run.bag" rate:=20 output_dir:="${work}/replay"
+[ -f "${work}/replay/report.json" ] || { echo "FAIL: the replay wrote no report; see ${work}/replay.log"; exit 1; }
+
+/usr/bin/python3 - "${work}" <<'PY'
+import json, sys
+work = sys.argv[1]
+live = json.load(open(f"{work}/live/report.json"))["robots"]["follower"]
+replay = json.load(open(f"{work}/replay/report.json"))["robots"]["follower"]
+print("live   ATE", live["ate_rmse_m"], "poses", live["samples"])
+print("replay ATE", replay["ate_rmse_m"], "poses", replay["samples"])
+ok = replay["samples"] >= 0.99 * live["samples"] and all(
+    abs(live["ate_rmse_m"][k] - replay["ate_rmse_m"][k]) < 5e-4 for k in ("x", "y", "z", "xyz"))
+ok = ok and live["levels_visited"] == replay["levels_visited"]
+for level in live["levels_visited"]:
+    a = open(f"{work}/live/map_level_{level}.pgm", "rb").read()
+    b = open(f"{work}/replay/map_level_{level}.pgm", "rb").read()
+    print(f"map level {level}: {'identical' if a == b else 'DIFFERENT'}")
+    ok = ok and a == b
+print("1 passed, 0 failed" if ok else "0 passed, 1 failed")
+sys.exit(0 if ok else 1)
+PY
