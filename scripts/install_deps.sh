@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package multilevel_mapping builds, tests and runs with. Idempotent and
 # quiet when everything is there; works as root or as a user with sudo.
+#   scripts/install_deps.sh          what make demo and make test need
+#   scripts/install_deps.sh --rviz   also rviz, for demo.launch rviz:=true
 set -euo pipefail
 
 PACKAGES=(
@@ -12,12 +14,19 @@ PACKAGES=(
   libstd-msgs-dev libstd-srvs-dev libnav-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev
   libros-rosgraph-msgs-dev libtf2-dev libtf2-ros-dev libtf2-msgs-dev
   python3-rosnode python3-rostopic python3-rosbag
+  # Python message bindings, so that rostopic echo and rosbag info read our topics
+  python3-std-msgs python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs
+  python3-rosgraph-msgs
   # core libraries
   libeigen3-dev libyaml-cpp-dev libembree-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3-yaml python3-numpy
 )
+
+if [ "${1:-}" = "--rviz" ]; then
+  PACKAGES+=(rviz)
+fi
 
 missing=()
 for pkg in "${PACKAGES[@]}"; do
