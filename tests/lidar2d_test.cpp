@@ -26,7 +26,7 @@ World squareRoom(double half_m) {
 
 TEST(Lidar2dTest, RangesInASquareRoomMatchTheGeometry) {
   const double half = 4.95;
-  const RayCaster caster(buildWorldMesh(squareRoom(half)));
+  const EmbreeRayCaster caster(buildWorldMesh(squareRoom(half)));
   const Lidar2dConfig config;
   const double yaw = 0.3;
   const Pose3 T_world_base = makePose3(Vector3(6.0, 6.0, 0.0), 0.0, 0.0, yaw);
@@ -50,7 +50,7 @@ TEST(Lidar2dTest, RangesInASquareRoomMatchTheGeometry) {
 }
 
 TEST(Lidar2dTest, PitchedRobotSeesTheFloorAhead) {
-  const RayCaster caster(buildWorldMesh(squareRoom(4.95)));
+  const EmbreeRayCaster caster(buildWorldMesh(squareRoom(4.95)));
   Lidar2dConfig config;
   config.range_noise_sigma_m = 0.0;
   // Nose down by 10 deg (positive pitch in Rz Ry Rx).
@@ -68,14 +68,14 @@ TEST(Lidar2dTest, PitchedRobotSeesTheFloorAhead) {
 TEST(Lidar2dTest, NoReturnIsPlusInfinityAndTooCloseIsMinusInfinity) {
   World open;
   open.levels.push_back({0, 0.0, {{0, 0}, {100, 0}, {100, 100}, {0, 100}}, 0.2});
-  const RayCaster empty(buildWorldMesh(open));
+  const EmbreeRayCaster empty(buildWorldMesh(open));
   std::mt19937_64 rng(2);
   const Pose3 center = makePose3(Vector3(50.0, 50.0, 0.0), 0.0, 0.0, 0.0);
   for (const float range : simulateScan(empty, center, Lidar2dConfig{}, 0.0, rng).ranges_m) {
     EXPECT_EQ(range, kInf);
   }
   // A room larger than range_max: nothing within range.
-  const RayCaster big(buildWorldMesh(squareRoom(4.95)));
+  const EmbreeRayCaster big(buildWorldMesh(squareRoom(4.95)));
   Lidar2dConfig short_range;
   short_range.range_max_m = 3.0;
   const Pose3 room_center = makePose3(Vector3(6.0, 6.0, 0.0), 0.0, 0.0, 0.0);
