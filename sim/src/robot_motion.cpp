@@ -3,12 +3,16 @@
 #include "multilevel_mapping/common/errors.hpp"
 
 #include <stdexcept>
+#include <string>
 
 namespace mlm::sim {
 namespace {
 
 // Waypoints closer than this to the robot count as reached.
 constexpr double kReachedM = 1e-9;
+// How far above a surface the inside-a-solid probe starts, and how far up it looks [m].
+constexpr double kProbeLiftM = 0.01;
+constexpr double kProbeRangeM = 1000.0;
 
 }  // namespace
 
@@ -49,6 +53,36 @@ void RouteDriver::planRoute() {
 bool RouteDriver::step(double dt_s) {
   if (!(dt_s > 0.0)) throw std::invalid_argument("RouteDriver::step: dt_s must be positive");
   pieces_.clear();
+  const double z_before = z_m_;
+  const double driven_m = commandDriven() ? driveCommand(dt_s) : driveRoute(dt_s);
+  placeOnTerrain();
+  // Wheel odometry counts the distance along the surface.
+  const double dz = z_m_ - z_before;
+  const double surface_scale = driven_m > 0.0 ? std::hypot(driven_m, dz) / driven_m : 1.0;
+  last_increment_ = Pose2::Identity();
+  for (const Piece& piece : pieces_) {
+    last_increment_ = piece.turn
+                          ? last_increment_ * makePose2(0.0, 0.0, piece.amount)
+                          : last_increment_ * makePose2(piece.amount * surface_scale, 0.0, 0.0);
+  }
+  return done();
+}
+
+void RouteDriver::setCommand(double linear_mps, double angular_radps) {
+  if (!commandDriven()) {
+    throw std::logic_error("RouteDriver::setCommand: robot " + robot_.name +
+                           " drives a waypoint route, not route: cmd_vel");
+  }
+  if (!std::isfinite(linear_mps) || !std::isfinite(angular_radps)) {
+    throw std::invalid_argument("RouteDriver::setCommand: non-finite command for robot " +
+                                robot_.name);
+  }
+  command_linear_mps_ = std::clamp(linear_mps, -robot_.max_speed_mps, robot_.max_speed_mps);
+  command_angular_radps_ =
+      std::clamp(angular_radps, -robot_.max_turn_rate_radps, robot_.max_turn_rate_radps);
+}
+
+double RouteDriver::driveRoute(double dt_s) {
   double budget_s = dt_s;
   double driven_m = 0.0;
   while (budget_s > 1e-12 && !done()) {
@@ -84,18 +118,49 @@ bool RouteDriver::step(double dt_s) {
       xy_ += drive / distance * leg;
     }
   }
-  const double z_before = z_m_;
-  placeOnTerrain();
-  // Wheel odometry counts the distance along the surface.
-  const double dz = z_m_ - z_before;
-  const double surface_scale = driven_m > 0.0 ? std::hypot(driven_m, dz) / driven_m : 1.0;
-  last_increment_ = Pose2::Identity();
-  for (const Piece& piece : pieces_) {
-    last_increment_ = piece.turn
-                          ? last_increment_ * makePose2(0.0, 0.0, piece.amount)
-                          : last_increment_ * makePose2(piece.amount * surface_scale, 0.0, 0.0);
+  return driven_m;
+}
+
+double RouteDriver::driveCommand(double dt_s) {
+  const double v = command_linear_mps_;
+  const double w = command_angular_radps_;
+  const int count = std::max(1, static_cast<int>(std::ceil(std::abs(v) * dt_s / kCommandPieceM)));
+  const double turn = w * dt_s / count;
+  // Half the turn, the chord, the other half: exactly the motion along an arc.
+  const double chord =
+      std::abs(turn) < 1e-9 ? v * dt_s / count : 2.0 * v / w * std::sin(0.5 * turn);
+  blocked_ = false;
+  double driven_m = 0.0;
+  for (int k = 0; k < count; ++k) {
+    const double heading = yaw_rad_ + 0.5 * turn;
+    const Vector2 next = xy_ + chord * Vector2(std::cos(heading), std::sin(heading));
+    if (chord != 0.0) {
+      const auto height = standingHeight(next);
+      if (!height) {
+        blocked_ = true;
+        break;
+      }
+      z_m_ = *height;
+    }
+    xy_ = next;
+    yaw_rad_ = wrapAngle(yaw_rad_ + turn);
+    pieces_.push_back({true, 0.5 * turn});
+    pieces_.push_back({false, chord});
+    pieces_.push_back({true, 0.5 * turn});
+    driven_m += std::abs(chord);
   }
-  return done();
+  return driven_m;
+}
+
+std::optional<double> RouteDriver::standingHeight(const Vector2& xy) const {
+  const auto surface = caster_->surfaceHeight(xy, z_m_, kStepUpM);
+  if (!surface || *surface < z_m_ - kStepUpM) return std::nullopt;  // a hole or a drop
+  // Past a step up higher than kStepUpM the centre is inside the solid under that step: the
+  // first face above it then faces away, up.
+  const Vector3 probe(xy.x(), xy.y(), *surface + kProbeLiftM);
+  const auto above = caster_->cast(probe, Vector3::UnitZ(), kProbeRangeM);
+  if (above && above->normal.z() > 0.0) return std::nullopt;
+  return surface;
 }
 
 void RouteDriver::placeOnTerrain() {
@@ -120,6 +185,7 @@ void RouteDriver::placeOnTerrain() {
 }
 
 double RouteDriver::routeDoneFraction() const {
+  if (commandDriven()) return 0.0;
   if (done() || total_s_ <= 0.0) return 1.0;
   return std::clamp(done_s_ / total_s_, 0.0, 1.0);
 }

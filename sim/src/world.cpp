@@ -4,7 +4,9 @@
 #include "world_checks.hpp"
 
 #include <cmath>
+#include <limits>
 #include <map>
+#include <set>
 
 namespace mlm::sim {
 namespace {
@@ -59,12 +61,68 @@ std::vector<ConfigReader> entries(ConfigReader& root, const std::string& key, bo
   return list;
 }
 
+// Reads a `materials` entry into world.materials; one named "default" replaces materials[0].
+void addMaterial(ConfigReader& reader, std::set<std::string>& declared, World& world) {
+  Material material;
+  material.name = required<std::string>(reader, "name");
+  std::array<double, 3> color = {material.color.x(), material.color.y(), material.color.z()};
+  reader.getArray("color", color);
+  material.color = Vector3(color[0], color[1], color[2]);
+  std::string texture = "plain";
+  reader.get("texture", texture);
+  reader.get("texture_scale_m", material.texture_scale_m);
+  reader.get("reflectivity", material.reflectivity);
+  reader.rejectUnknownKeys();
+  if (!declared.insert(material.name).second) {
+    reader.fail("name", "duplicate material name \"" + material.name + "\"");
+  }
+  if (!(material.color.minCoeff() >= 0.0 && material.color.maxCoeff() <= 1.0)) {
+    reader.fail("color", "each of r, g, b must be in [0, 1], got [" + formatNumber(color[0]) +
+                             ", " + formatNumber(color[1]) + ", " + formatNumber(color[2]) + "]");
+  }
+  const std::map<std::string, Texture> textures = {{"plain", Texture::kPlain},
+                                                   {"checker", Texture::kChecker},
+                                                   {"stripes", Texture::kStripes},
+                                                   {"noise", Texture::kNoise}};
+  const auto found = textures.find(texture);
+  if (found == textures.end()) {
+    reader.fail("texture", "unknown texture \"" + texture +
+                               "\" (expected plain, checker, stripes or noise)");
+  }
+  material.texture = found->second;
+  requirePositive(reader, "texture_scale_m", material.texture_scale_m);
+  if (!(material.reflectivity >= 0.0 && material.reflectivity <= 1.0)) {
+    reader.fail("reflectivity", "must be in [0, 1], got " + formatNumber(material.reflectivity));
+  }
+  if (material.name == world.materials[0].name) {
+    world.materials[0] = material;
+    return;
+  }
+  if (world.materials.size() > std::numeric_limits<std::uint16_t>::max()) {
+    reader.fail("name", "too many materials");
+  }
+  world.materials.push_back(material);
+}
+
+// The index of the material named by the optional `material` key; the default (0) without it.
+std::uint16_t materialIndex(ConfigReader& reader, const World& world) {
+  std::string name = world.materials[0].name;
+  reader.get("material", name);
+  std::string declared;
+  for (std::size_t i = 0; i < world.materials.size(); ++i) {
+    if (world.materials[i].name == name) return static_cast<std::uint16_t>(i);
+    declared += (i == 0 ? "" : ", ") + world.materials[i].name;
+  }
+  reader.fail("material", "unknown material \"" + name + "\" (declared: " + declared + ")");
+}
+
 LevelSpec readLevel(ConfigReader& reader, const World& world) {
   LevelSpec level;
   level.id = required<LevelId>(reader, "id");
   level.height_m = required<double>(reader, "height_m");
   level.outline = requiredPoints(reader, "outline");
   reader.get("thickness_m", level.thickness_m);
+  level.material = materialIndex(reader, world);
   reader.rejectUnknownKeys();
   for (std::size_t i = 0; i < world.levels.size(); ++i) {
     if (world.levels[i].id == level.id) {
@@ -89,6 +147,7 @@ RampSpec readRamp(ConfigReader& reader, const World& world) {
   ramp.start = requiredXy(reader, "start");
   ramp.end = requiredXy(reader, "end");
   ramp.width_m = required<double>(reader, "width_m");
+  ramp.material = materialIndex(reader, world);
   reader.rejectUnknownKeys();
   requireLevel(reader, "from_level", ramp.from_level, world);
   requireLevel(reader, "to_level", ramp.to_level, world);
@@ -106,6 +165,7 @@ WallSpec readWall(ConfigReader& reader, const World& world) {
   reader.get("height_m", wall.height_m);
   reader.get("thickness_m", wall.thickness_m);
   wall.points = requiredPoints(reader, "points");
+  wall.material = materialIndex(reader, world);
   reader.rejectUnknownKeys();
   requireLevel(reader, "level", wall.level, world);
   requirePositive(reader, "height_m", wall.height_m);
@@ -131,10 +191,31 @@ BoxSpec readBox(ConfigReader& reader, const World& world) {
   reader.getArray("size", size);
   box.size = Vector3(size[0], size[1], size[2]);
   reader.get("yaw_rad", box.yaw_rad);
+  box.material = materialIndex(reader, world);
   reader.rejectUnknownKeys();
   requireLevel(reader, "level", box.level, world);
   if (!(box.size.minCoeff() > 0.0)) reader.fail("size", "every size must be positive");
   return box;
+}
+
+PillarSpec readPillar(ConfigReader& reader, const World& world) {
+  constexpr int kMaxSides = 256;
+  PillarSpec pillar;
+  pillar.level = required<LevelId>(reader, "level");
+  pillar.center = requiredXy(reader, "center");
+  pillar.radius_m = required<double>(reader, "radius_m");
+  reader.get("height_m", pillar.height_m);
+  reader.get("sides", pillar.sides);
+  pillar.material = materialIndex(reader, world);
+  reader.rejectUnknownKeys();
+  requireLevel(reader, "level", pillar.level, world);
+  requirePositive(reader, "radius_m", pillar.radius_m);
+  requirePositive(reader, "height_m", pillar.height_m);
+  if (pillar.sides < 3 || pillar.sides > kMaxSides) {
+    reader.fail("sides", "must be in [3, " + std::to_string(kMaxSides) + "], got " +
+                             std::to_string(pillar.sides));
+  }
+  return pillar;
 }
 
 OdometryNoise readOdometryNoise(ConfigReader reader) {
@@ -151,10 +232,82 @@ OdometryNoise readOdometryNoise(ConfigReader reader) {
   return noise;
 }
 
+RobotKind readKind(ConfigReader& reader) {
+  const std::string kind = required<std::string>(reader, "kind");
+  if (kind == "follower") return RobotKind::kFollower;
+  if (kind == "leader") return RobotKind::kLeader;
+  reader.fail("kind", "unknown kind \"" + kind + "\" (expected follower or leader)");
+}
+
+SensorSet readSensors(ConfigReader& reader, RobotKind kind) {
+  std::vector<std::string> names;
+  reader.get("sensors", names);
+  if (!reader.has("sensors")) return defaultSensors(kind);
+  SensorSet sensors;
+  const std::map<std::string, bool SensorSet::*> fields = {{"lidar2d", &SensorSet::lidar2d},
+                                                           {"lidar3d", &SensorSet::lidar3d},
+                                                           {"camera", &SensorSet::camera},
+                                                           {"imu", &SensorSet::imu},
+                                                           {"odometry", &SensorSet::odometry}};
+  for (const std::string& name : names) {
+    const auto found = fields.find(name);
+    if (found == fields.end()) {
+      reader.fail("sensors", "unknown sensor \"" + name +
+                                 "\" (expected lidar2d, lidar3d, camera, imu or odometry)");
+    }
+    if (sensors.*(found->second)) reader.fail("sensors", "lists \"" + name + "\" twice");
+    sensors.*(found->second) = true;
+  }
+  return sensors;
+}
+
+// `route` is a list of waypoints or the string "cmd_vel". ConfigReader has no scalar test, but
+// child() refuses exactly the scalars.
+void readRoute(ConfigReader& reader, RobotSpec& robot) {
+  if (!reader.has("route")) reader.fail("route", "required key is missing");
+  bool is_list = true;
+  try {
+    reader.child("route");
+  } catch (const InputError&) {
+    is_list = false;
+  }
+  if (is_list) {
+    robot.route = requiredPoints(reader, "route");
+    return;
+  }
+  std::string mode;
+  reader.get("route", mode);
+  if (mode != "cmd_vel") {
+    reader.fail("route", "expected a list of waypoints or cmd_vel, got \"" + mode + "\"");
+  }
+  robot.command_driven = true;
+}
+
+// Keys of the other way of driving are errors, so a forgotten `route: cmd_vel` is noticed.
+void checkDrivingKeys(const ConfigReader& reader, const RobotSpec& robot) {
+  const std::vector<std::string> route_keys = {"speed_mps", "turn_rate_radps"};
+  const std::vector<std::string> command_keys = {"max_speed_mps", "max_turn_rate_radps"};
+  for (const std::string& key : robot.command_driven ? route_keys : command_keys) {
+    if (reader.has(key)) {
+      reader.fail(key, robot.command_driven ? "only for a waypoint route, not route: cmd_vel"
+                                            : "only with route: cmd_vel");
+    }
+  }
+  if (robot.command_driven) {
+    requirePositive(reader, "max_speed_mps", robot.max_speed_mps);
+    requirePositive(reader, "max_turn_rate_radps", robot.max_turn_rate_radps);
+  } else {
+    requirePositive(reader, "speed_mps", robot.speed_mps);
+    requirePositive(reader, "turn_rate_radps", robot.turn_rate_radps);
+    if (robot.route.empty()) reader.fail("route", "needs at least one waypoint");
+  }
+}
+
 RobotSpec readRobot(ConfigReader& reader, const World& world) {
   RobotSpec robot;
   robot.name = required<std::string>(reader, "name");
-  const std::string kind = required<std::string>(reader, "kind");
+  robot.kind = readKind(reader);
+  robot.sensors = readSensors(reader, robot.kind);
   reader.get("start_level", robot.start_level);
   if (!reader.has("start")) reader.fail("start", "required key is missing");
   std::array<double, 3> start{};
@@ -163,7 +316,9 @@ RobotSpec readRobot(ConfigReader& reader, const World& world) {
   robot.start_yaw_rad = start[2];
   reader.get("speed_mps", robot.speed_mps);
   reader.get("turn_rate_radps", robot.turn_rate_radps);
-  robot.route = requiredPoints(reader, "route");
+  readRoute(reader, robot);
+  reader.get("max_speed_mps", robot.max_speed_mps);
+  reader.get("max_turn_rate_radps", robot.max_turn_rate_radps);
   if (reader.has("odometry_noise")) {
     robot.odometry_noise = readOdometryNoise(reader.child("odometry_noise"));
   }
@@ -174,17 +329,8 @@ RobotSpec readRobot(ConfigReader& reader, const World& world) {
                               std::to_string(i) + "])");
     }
   }
-  if (kind == "follower") {
-    robot.kind = RobotKind::kFollower;
-  } else if (kind == "leader") {
-    robot.kind = RobotKind::kLeader;
-  } else {
-    reader.fail("kind", "unknown kind \"" + kind + "\" (expected follower or leader)");
-  }
   requireLevel(reader, "start_level", robot.start_level, world);
-  requirePositive(reader, "speed_mps", robot.speed_mps);
-  requirePositive(reader, "turn_rate_radps", robot.turn_rate_radps);
-  if (robot.route.empty()) reader.fail("route", "needs at least one waypoint");
+  checkDrivingKeys(reader, robot);
   detail::checkRobotPlacement(reader, robot, world);
   return robot;
 }
@@ -193,17 +339,23 @@ World readWorld(ConfigReader root, const std::string& source) {
   World world;
   world.source = source;
   world.name = required<std::string>(root, "name");
+  const auto materials = entries(root, "materials", false);
   const auto levels = entries(root, "levels", true);
   const auto ramps = entries(root, "ramps", false);
   const auto walls = entries(root, "walls", false);
   const auto boxes = entries(root, "boxes", false);
+  const auto pillars = entries(root, "pillars", false);
   const auto robots = entries(root, "robots", true);
   root.rejectUnknownKeys();
-  // Levels first: every other entry refers to them; robots last: they check walls and boxes.
+  // Materials, then levels: the other entries refer to them; robots last: they check walls,
+  // boxes and pillars.
+  std::set<std::string> material_names;
+  for (ConfigReader entry : materials) addMaterial(entry, material_names, world);
   for (ConfigReader entry : levels) world.levels.push_back(readLevel(entry, world));
   for (ConfigReader entry : ramps) world.ramps.push_back(readRamp(entry, world));
   for (ConfigReader entry : walls) world.walls.push_back(readWall(entry, world));
   for (ConfigReader entry : boxes) world.boxes.push_back(readBox(entry, world));
+  for (ConfigReader entry : pillars) world.pillars.push_back(readPillar(entry, world));
   for (ConfigReader entry : robots) world.robots.push_back(readRobot(entry, world));
   return world;
 }
@@ -216,6 +368,16 @@ double RampSpec::slopeRad(double from_height_m, double to_height_m) const {
 
 const char* robotKindName(RobotKind kind) {
   return kind == RobotKind::kLeader ? "leader" : "follower";
+}
+
+SensorSet defaultSensors(RobotKind kind) {
+  SensorSet sensors;
+  sensors.lidar2d = kind == RobotKind::kFollower;
+  sensors.lidar3d = kind == RobotKind::kLeader;
+  sensors.camera = kind == RobotKind::kLeader;
+  sensors.imu = true;
+  sensors.odometry = true;
+  return sensors;
 }
 
 const LevelSpec* World::findLevel(LevelId id) const {

@@ -21,7 +21,7 @@ struct Obstacle {
   std::string describe() const { return name + " (" + formatNumber(distance_m) + " m)"; }
 };
 
-// The first wall or box closer than kRobotClearanceM to a point (or to a leg when `to` differs
+// The first wall, box or pillar closer than kRobotClearanceM to a point (or to a leg when `to` differs
 // from `from`).
 std::optional<Obstacle> tooClose(const Vector2& from, const Vector2& to, const World& world) {
   for (std::size_t w = 0; w < world.walls.size(); ++w) {
@@ -40,6 +40,14 @@ std::optional<Obstacle> tooClose(const Vector2& from, const Vector2& to, const W
     const double distance = segmentDistanceToRectangle(from, to, corners);
     if (distance < kRobotClearanceM) {
       return Obstacle{"boxes[" + std::to_string(b) + "]", distance};
+    }
+  }
+  for (std::size_t p = 0; p < world.pillars.size(); ++p) {
+    const PillarSpec& pillar = world.pillars[p];
+    // The corner circle holds the prism, so this errs on the safe side.
+    const double distance = distanceToSegment(pillar.center, from, to) - pillar.radius_m;
+    if (distance < kRobotClearanceM) {
+      return Obstacle{"pillars[" + std::to_string(p) + "]", std::max(distance, 0.0)};
     }
   }
   return std::nullopt;

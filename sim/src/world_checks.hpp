@@ -8,7 +8,7 @@
 
 namespace mlm::sim::detail {
 
-/// Distance [m] that a robot's start and route keep from every wall and box.
+/// Distance [m] that a robot's start and route keep from every wall, box and pillar.
 constexpr double kRobotClearanceM = 0.25;
 /// How far [m] a ramp end may lie outside its level's outline.
 constexpr double kRampEndToleranceM = 0.05;
@@ -34,7 +34,8 @@ void checkRampGeometry(const ConfigReader& reader, const RampSpec& ramp, const W
 
 /// Fails on `reader` (a robot entry) when the start is not over a floor or ramp of its level,
 /// lies inside another level's slab (within 0.3 m above its floor), or the start, a waypoint or
-/// a route leg comes closer than kRobotClearanceM to a wall or box.
+/// a route leg comes closer than kRobotClearanceM to a wall, box or pillar (a command-driven
+/// robot has no route to check).
 void checkRobotPlacement(const ConfigReader& reader, const RobotSpec& robot, const World& world);
 
 }  // namespace mlm::sim::detail

@@ -4,15 +4,29 @@
 # platform. Format: sim/worlds/README.md.
 name: two_level_ramp
 
+materials:
+  - {name: concrete, color: [0.55, 0.55, 0.53], texture: checker, texture_scale_m: 1.0,
+     reflectivity: 0.4}
+  - {name: platform_deck, color: [0.45, 0.5, 0.6], texture: noise, texture_scale_m: 0.5,
+     reflectivity: 0.45}
+  - {name: default, color: [0.85, 0.85, 0.8], texture: plain, reflectivity: 0.7}  # the walls
+  - {name: ramp_orange, color: [0.95, 0.45, 0.05], texture: stripes, texture_scale_m: 0.3,
+     reflectivity: 0.8}
+  - {name: guard_yellow, color: [0.9, 0.8, 0.1], texture: plain, reflectivity: 0.75}
+  - {name: crate_blue, color: [0.15, 0.3, 0.75], texture: noise, texture_scale_m: 0.2,
+     reflectivity: 0.5}
+
 levels:
   - id: 0
     height_m: 0.0
     outline: [[0, 0], [20, 0], [20, 15], [0, 15]]
     thickness_m: 0.2
+    material: concrete
   - id: 1                       # solid raised platform, standing on the ground floor
     height_m: 1.0
     outline: [[13, 9], [19, 9], [19, 14], [13, 14]]
     thickness_m: 1.0
+    material: platform_deck
 
 ramps:
   - name: main_ramp             # rise 1.0 m over 1 / tan(10 deg) = 5.6713 m
@@ -21,6 +35,7 @@ ramps:
     start: [7.3287, 11.5]
     end: [13.0, 11.5]
     width_m: 1.6
+    material: ramp_orange
 
 walls:
   # Outer walls.
@@ -43,13 +58,15 @@ walls:
   - level: 1
     height_m: 1.0
     points: [[13, 12.35], [13, 14], [19, 14], [19, 9], [13, 9], [13, 10.65]]
+    material: guard_yellow
 
 boxes:
-  - {level: 0, center: [3.5, 3.0], size: [0.8, 0.6, 0.8]}                 # room A
-  - {level: 0, center: [10.5, 5.0], size: [1.0, 1.0, 0.6], yaw_rad: 0.3}  # room B
-  - {level: 0, center: [17.2, 4.0], size: [0.6, 1.2, 1.0]}                # room C
-  - {level: 0, center: [3.8, 10.5], size: [0.8, 0.8, 0.7]}                # hall
-  - {level: 1, center: [16.5, 12.4], size: [0.6, 0.6, 0.5]}               # platform
+  # Rooms A, B, C, the hall and the platform.
+  - {level: 0, center: [3.5, 3.0], size: [0.8, 0.6, 0.8], material: crate_blue}
+  - {level: 0, center: [10.5, 5.0], size: [1.0, 1.0, 0.6], yaw_rad: 0.3, material: crate_blue}
+  - {level: 0, center: [17.2, 4.0], size: [0.6, 1.2, 1.0], material: crate_blue}
+  - {level: 0, center: [3.8, 10.5], size: [0.8, 0.8, 0.7], material: crate_blue}
+  - {level: 1, center: [16.5, 12.4], size: [0.6, 0.6, 0.5], material: crate_blue}
 
 robots:
   - name: follower

@@ -1,5 +1,6 @@
-// The simulated building: floor slabs (levels), ramps between them, walls, boxes and the robots
-// with their routes, read from a world YAML file (format: sim/worlds/README.md). ROS-free.
+// The simulated building: floor slabs (levels), ramps between them, walls, boxes, pillars, the
+// materials they are made of and the robots with their sensors and routes, read from a world
+// YAML file (format: sim/worlds/README.md). ROS-free.
 #pragma once
 
 #include "multilevel_mapping/common/types.hpp"
@@ -17,6 +18,7 @@ struct LevelSpec {
   double height_m = 0.0;         ///< floor surface height [m]
   std::vector<Vector2> outline;  ///< simple polygon, CCW or CW, not closed (first != last) [m]
   double thickness_m = 0.2;      ///< slab thickness [m], > 0
+  std::uint16_t material = 0;    ///< index into World::materials
 };
 
 /// A straight ramp from the foot edge (at `from_level`'s height) to the top edge (at
@@ -28,6 +30,7 @@ struct RampSpec {
   Vector2 start{0, 0};     ///< centre of the foot edge [m]
   Vector2 end{0, 0};       ///< centre of the top edge [m]
   double width_m = 0.0;    ///< width across the ramp [m], > 0
+  std::uint16_t material = 0;  ///< index into World::materials
 
   /// Slope [rad] = atan(|height difference| / |end - start|), given the two heights.
   double slopeRad(double from_height_m, double to_height_m) const;
@@ -39,6 +42,7 @@ struct WallSpec {
   double height_m = 2.5;        ///< above that floor [m], > 0
   double thickness_m = 0.1;     ///< across the polyline [m], > 0
   std::vector<Vector2> points;  ///< >= 2 points; closed when the last equals the first [m]
+  std::uint16_t material = 0;   ///< index into World::materials
 };
 
 /// A box obstacle standing on a level's floor.
@@ -47,6 +51,18 @@ struct BoxSpec {
   Vector2 center{0, 0};      ///< centre of the footprint [m]
   Vector3 size{0, 0, 0};     ///< extent along its own x, y and z [m], each > 0
   double yaw_rad = 0.0;      ///< turn of its x axis from the world x axis [rad]
+  std::uint16_t material = 0;  ///< index into World::materials
+};
+
+/// A pillar standing on a level's floor: a regular prism whose corners lie on the circle of
+/// `radius_m` (so it fits inside that circle), one corner on the +x side of the centre.
+struct PillarSpec {
+  LevelId level = 0;           ///< level whose floor the pillar stands on
+  Vector2 center{0, 0};        ///< axis position [m]
+  double radius_m = 0.0;       ///< corner radius [m], > 0
+  double height_m = 2.5;       ///< above that floor [m], > 0
+  int sides = 12;              ///< corners of the cross-section, >= 3
+  std::uint16_t material = 0;  ///< index into World::materials
 };
 
 /// Wheel odometry noise of Thrun's sample_motion_model_odometry (variances are
@@ -63,16 +79,34 @@ enum class RobotKind : std::uint8_t { kFollower, kLeader };
 /// "follower" or "leader".
 const char* robotKindName(RobotKind kind);
 
-/// One robot and the route it drives.
+/// Which sensors a robot carries (the simulator and its node publish only these).
+struct SensorSet {
+  bool lidar2d = false;
+  bool lidar3d = false;
+  bool camera = false;
+  bool imu = false;
+  bool odometry = false;
+};
+
+/// The sensors of a robot whose file gives none: follower {lidar2d, imu, odometry}, leader
+/// {lidar3d, camera, imu, odometry}.
+SensorSet defaultSensors(RobotKind kind);
+
+/// One robot and how it moves: along a waypoint route, or by velocity commands (`route:
+/// cmd_vel`).
 struct RobotSpec {
   std::string name;                    ///< unique robot name
   RobotKind kind = RobotKind::kFollower;
+  SensorSet sensors = defaultSensors(RobotKind::kFollower);
   LevelId start_level = 0;             ///< level whose floor (or ramp) it starts on
   Vector2 start_xy{0, 0};              ///< start position [m]; z comes from the terrain
   double start_yaw_rad = 0.0;          ///< start heading [rad]
-  double speed_mps = 0.4;              ///< horizontal driving speed [m/s], > 0
-  double turn_rate_radps = 0.6;        ///< turning in place [rad/s], > 0
-  std::vector<Vector2> route;          ///< waypoints driven in order from the start, not empty
+  double speed_mps = 0.4;              ///< waypoint route: horizontal driving speed [m/s], > 0
+  double turn_rate_radps = 0.6;        ///< waypoint route: turning in place [rad/s], > 0
+  std::vector<Vector2> route;          ///< waypoints driven in order; empty when command_driven
+  bool command_driven = false;         ///< driven by velocity commands instead of a route
+  double max_speed_mps = 0.5;          ///< command_driven: limit of |linear command| [m/s], > 0
+  double max_turn_rate_radps = 1.0;    ///< command_driven: limit of |angular command| [rad/s], > 0
   OdometryNoise odometry_noise;
 };
 
@@ -96,6 +130,7 @@ struct World {
   std::vector<RampSpec> ramps;
   std::vector<WallSpec> walls;
   std::vector<BoxSpec> boxes;
+  std::vector<PillarSpec> pillars;
   std::vector<RobotSpec> robots;
   std::vector<Material> materials{Material{}};  ///< [0] is the default material
 
