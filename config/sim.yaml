@@ -9,6 +9,7 @@ lockstep_timeout_s: 10.0      # wall time to wait for an acknowledgement before 
 wait_for_subscribers_s: 30.0  # wall time to wait for the robots' consumers before starting [s]
 realtime_factor: 0.0          # without lockstep: sim seconds per wall second (0: flat out)
 progress_period_s: 2.0        # wall time between progress lines [s]
+max_sim_time_s: 0.0           # end the run at this sim time (0: when every waypoint route is done)
 sim:
   dt_s: 0.1                   # simulation step = scan period [s]
   lidar2d:                    # 2D LiDAR (like a Hokuyo UTM-30LX)
@@ -20,6 +21,27 @@ sim:
     range_noise_sigma_m: 0.01
     dropout_probability: 0.0
     mount_height_m: 0.3       # above base_link, level with the robot
+  lidar3d:                    # 3D LiDAR (like a Velodyne VLP-16), on robots with lidar3d
+    rings: 16
+    vertical_min_deg: -15.0
+    vertical_max_deg: 15.0
+    azimuth_increment_deg: 0.2  # 1800 columns: 28,800 beams a turn
+    range_min_m: 0.4
+    range_max_m: 100.0
+    range_noise_sigma_m: 0.02
+    dropout_probability: 0.01
+    mount_height_m: 0.6
+  camera:                     # RGB camera (like a Kinect's), on robots with camera
+    width: 320                # 640x480 works too
+    height: 240
+    horizontal_fov_deg: 57.0
+    mount_height_m: 0.8
+    mount_pitch_deg: 0.0      # down positive
+    max_range_m: 20.0
+    noise_sigma: 0.01         # per channel, in [0, 1]
+    light_direction: [-0.3, -0.2, -1.0]
+    ambient: 0.35
+    exposure: 1.0
   imu:
     orientation_sigma_rad: 0.003   # roll and pitch
     yaw_sigma_rad: 0.01

@@ -6,23 +6,32 @@ add_library(mlm_sim_core
   src/world_checks.cpp
   src/mesh.cpp
   src/ray_caster.cpp
+  src/bvh_ray_caster.cpp
+  src/embree_ray_caster.cpp
   src/segment_distance.cpp
   src/lidar2d.cpp
+  src/lidar3d.cpp
+  src/camera.cpp
+  src/camera_config.cpp
+  src/camera_shading.cpp
   src/noise.cpp
   src/robot_motion.cpp
   src/simulator.cpp
   src/node_config.cpp)
 target_include_directories(mlm_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mlm_sim_core PUBLIC mlm_common Eigen3::Eigen PRIVATE yaml-cpp)
+find_package(embree 3 REQUIRED)
+target_link_libraries(mlm_sim_core PUBLIC mlm_common Eigen3::Eigen PRIVATE yaml-cpp embree)
 mlm_target_options(mlm_sim_core)
 
 mlm_add_gtest(world_test mlm_sim_core)
 mlm_add_gtest(ray_caster_test mlm_sim_core)
 mlm_add_gtest(lidar2d_test mlm_sim_core)
+mlm_add_gtest(lidar3d_test mlm_sim_core)
+mlm_add_gtest(camera_test mlm_sim_core)
 mlm_add_gtest(noise_test mlm_sim_core)
 mlm_add_gtest(simulator_test mlm_sim_core)
 
 # The ROS node (sim_node) is added below.
-add_executable(sim_node src/sim_node.cpp)
+add_executable(sim_node src/sim_node.cpp src/ros_conversions.cpp)
 target_link_libraries(sim_node PRIVATE mlm_sim_core mlm_ros_common)
 mlm_target_options(sim_node)

@@ -24,7 +24,7 @@ launch() {  # launch <log> <file> <args...>: its own master, so nothing else on 
 launch "${work}/record.log" record.launch bag:="${work}/run.bag" output_dir:="${work}/live"
 [ -f "${work}/run.bag" ] || { echo "FAIL: no bag recorded; see ${work}/record.log"; exit 1; }
 [ -f "${work}/live/report.json" ] || { echo "FAIL: the live run wrote no report"; exit 1; }
-launch "${work}/replay.log" replay.launch bag:="${work}/run.bag" rate:=20 output_dir:="${work}/replay"
+launch "${work}/replay.log" replay.launch bag:="${work}/run.bag" rate:=10 output_dir:="${work}/replay"
 [ -f "${work}/replay/report.json" ] || { echo "FAIL: the replay wrote no report; see ${work}/replay.log"; exit 1; }
 
 /usr/bin/python3 - "${work}" <<'PY'

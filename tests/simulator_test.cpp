@@ -6,6 +6,8 @@
 
 #include <chrono>
 #include <cstring>
+#include <set>
+#include <stdexcept>
 
 namespace mlm::sim {
 namespace {
@@ -24,10 +26,20 @@ bool sameFrames(const std::vector<RobotFrame>& a, const std::vector<RobotFrame>&
         a[i].imu.orientation.coeffs() != b[i].imu.orientation.coeffs() ||
         a[i].imu.angular_velocity_radps != b[i].imu.angular_velocity_radps ||
         a[i].imu.linear_acceleration_mps2 != b[i].imu.linear_acceleration_mps2 ||
-        !sameBits(a[i].scan.ranges_m, b[i].scan.ranges_m) ||
-        a[i].scan.surfaces != b[i].scan.surfaces) {
+        a[i].scan.has_value() != b[i].scan.has_value() ||
+        a[i].scan3d.has_value() != b[i].scan3d.has_value() ||
+        a[i].camera.has_value() != b[i].camera.has_value()) {
       return false;
     }
+    if (a[i].scan && (!sameBits(a[i].scan->ranges_m, b[i].scan->ranges_m) ||
+                      a[i].scan->surfaces != b[i].scan->surfaces)) {
+      return false;
+    }
+    if (a[i].scan3d && (a[i].scan3d->points_in_lidar != b[i].scan3d->points_in_lidar ||
+                        a[i].scan3d->intensity != b[i].scan3d->intensity)) {
+      return false;
+    }
+    if (a[i].camera && a[i].camera->rgb != b[i].camera->rgb) return false;
   }
   return true;
 }
@@ -42,7 +54,7 @@ TEST(SimulatorTest, DrivesTheDefaultWorldUpTheRampToTheEnd) {
   EXPECT_EQ(first[0].stamp_s, 0.0);
   EXPECT_TRUE(first[0].T_odom_base.isApprox(Pose2::Identity()));
   EXPECT_EQ(first[0].true_level, 0);
-  EXPECT_EQ(first[0].scan.ranges_m.size(), 720u);
+  EXPECT_EQ(first[0].scan->ranges_m.size(), 720u);
 
   double max_pitch_deg = 0.0;
   double previous_fraction = 0.0;
@@ -89,7 +101,7 @@ TEST(SimulatorTest, RouteDriverTurnsInPlaceThenClimbsMeasuringAlongTheSurface) {
   robot.start_xy = Vector2(1.0, 2.0);
   robot.start_yaw_rad = M_PI / 2;  // a quarter turn off the route
   robot.route = {Vector2(12.0, 2.0)};
-  const RayCaster caster(buildWorldMesh(world));
+  const EmbreeRayCaster caster(buildWorldMesh(world));
   RouteDriver driver(robot, world, caster);
   const double dt_s = 0.1;
   driver.step(dt_s);  // turning in place at 0.6 rad/s
@@ -128,7 +140,7 @@ TEST(SimulatorTest, SameSeedGivesIdenticalFramesOtherSeedsDiffer) {
     const auto frames_b = b.step();
     const auto frames_c = c.step();
     ASSERT_TRUE(sameFrames(frames_a, frames_b)) << "step " << i;
-    scans_differ = scans_differ || !sameBits(frames_a[0].scan.ranges_m, frames_c[0].scan.ranges_m);
+    scans_differ = scans_differ || !sameBits(frames_a[0].scan->ranges_m, frames_c[0].scan->ranges_m);
     // The ground truth does not depend on the seed.
     EXPECT_TRUE(frames_a[0].T_world_base.matrix() == frames_c[0].T_world_base.matrix());
   }
@@ -155,6 +167,187 @@ TEST(SimulatorTest, LoadsConfigSections) {
   EXPECT_THROW(fails("dt_s: 0\n"), InputError);
   EXPECT_THROW(fails("lidar2d: {beamz: 3}\n"), InputError);
   EXPECT_THROW(fails("imu: {accel: 3}\n"), InputError);
+}
+
+// What a run shows of one robot.
+struct Track {
+  double max_pitch_deg = 0.0;
+  double steepest_ramp_deg = 0.0;  ///< of the ramps it drove on with every wheel on the ramp
+  std::set<LevelId> levels;
+};
+
+// Whether every wheel contact of a robot at `xy` lies on the ramp.
+bool wheelsOnRamp(const Vector2& xy, const RampSpec& ramp) {
+  const double margin = RouteDriver::kContactOffsetM + 0.05;
+  const Vector2 along = (ramp.end - ramp.start).normalized();
+  const double s = (xy - ramp.start).dot(along);
+  const double t = cross2(along, xy - ramp.start);
+  return s > margin && s < (ramp.end - ramp.start).norm() - margin &&
+         std::abs(t) < 0.5 * ramp.width_m - margin;
+}
+
+struct WorldRun {
+  std::string file;
+  std::size_t follower_levels;  ///< levels the follower's route visits
+};
+
+class BuiltInWorldRunTest : public ::testing::TestWithParam<WorldRun> {};
+
+TEST_P(BuiltInWorldRunTest, EveryRobotDrivesItsRouteToTheEndWithoutFalling) {
+  World world = loadWorld(MLM_SOURCE_DIR "/sim/worlds/" + GetParam().file);
+  // Motion only: rendering the leaders' 3D LiDAR and camera would take most of the time.
+  for (RobotSpec& robot : world.robots) robot.sensors = SensorSet{};
+  Simulator sim(world, SimConfig{});
+  const double dt_s = sim.config().dt_s;
+  double longest_s = 0.0;
+  for (const RouteDriver& driver : sim.drivers()) {
+    longest_s = std::max(longest_s, driver.routeDurationS());
+  }
+  std::vector<Track> tracks(world.robots.size());
+  std::vector<RobotFrame> frames = sim.step();
+  const int max_steps = static_cast<int>(longest_s / dt_s) + 100;
+  for (int i = 0; i < max_steps && !sim.done(); ++i) {
+    const std::vector<RobotFrame> previous = frames;
+    frames = sim.step();
+    for (std::size_t r = 0; r < frames.size(); ++r) {
+      const Vector3 position = frames[r].T_world_base.translation();
+      const Vector2 xy = position.head<2>();
+      // Never falls: a walkable surface right under the wheels, no jump in height.
+      const auto surface_m = sim.rayCaster().surfaceHeight(xy, position.z(), 0.01);
+      ASSERT_TRUE(surface_m.has_value()) << frames[r].robot << " over a hole at " << xy.transpose();
+      ASSERT_NEAR(*surface_m, position.z(), 1e-6) << frames[r].robot << " at " << xy.transpose();
+      ASSERT_LT(std::abs(position.z() - previous[r].T_world_base.translation().z()), 0.05);
+      Track& track = tracks[r];
+      track.max_pitch_deg = std::max(
+          track.max_pitch_deg, std::abs(rollPitchYawOf(frames[r].T_world_base).y()) * 180 / M_PI);
+      track.levels.insert(frames[r].true_level);
+      for (const RampSpec& ramp : world.ramps) {
+        if (!wheelsOnRamp(xy, ramp)) continue;
+        const double slope_deg = ramp.slopeRad(world.findLevel(ramp.from_level)->height_m,
+                                               world.findLevel(ramp.to_level)->height_m) *
+                                 180 / M_PI;
+        track.steepest_ramp_deg = std::max(track.steepest_ramp_deg, slope_deg);
+      }
+    }
+  }
+  ASSERT_TRUE(sim.done()) << "not done after " << sim.timeS() << " s";
+  EXPECT_LE(sim.timeS(), longest_s + 2 * dt_s);
+  for (std::size_t r = 0; r < world.robots.size(); ++r) {
+    const RobotSpec& robot = world.robots[r];
+    const Vector3 end = frames[r].T_world_base.translation();
+    EXPECT_LT((end.head<2>() - robot.route.back()).norm(), 1e-9) << robot.name;
+    EXPECT_EQ(frames[r].route_done_fraction, 1.0);
+    // The steepest pitch is that of the steepest ramp driven on (0 for none).
+    EXPECT_NEAR(tracks[r].max_pitch_deg, tracks[r].steepest_ramp_deg, 0.1) << robot.name;
+    const std::string name = robot.name + "_";
+    RecordProperty(name + "route_length_m", std::to_string(sim.drivers()[r].routeLengthM()));
+    RecordProperty(name + "route_duration_s", std::to_string(sim.drivers()[r].routeDurationS()));
+    RecordProperty(name + "levels", std::to_string(tracks[r].levels.size()));
+    RecordProperty(name + "max_pitch_deg", std::to_string(tracks[r].max_pitch_deg));
+  }
+  ASSERT_EQ(world.robots[0].kind, RobotKind::kFollower);
+  EXPECT_EQ(tracks[0].levels.size(), GetParam().follower_levels);
+  RecordProperty("sim_duration_s", std::to_string(sim.timeS()));
+}
+
+INSTANTIATE_TEST_SUITE_P(Worlds, BuiltInWorldRunTest,
+                         ::testing::Values(WorldRun{"two_level_ramp.yaml", 2},
+                                           WorldRun{"four_ramps.yaml", 4},
+                                           WorldRun{"mezzanine.yaml", 2},
+                                           WorldRun{"long_corridor.yaml", 1}),
+                         [](const ::testing::TestParamInfo<WorldRun>& run) {
+                           return run.param.file.substr(0, run.param.file.find('.'));
+                         });
+
+// A 12 m x 4 m floor that ends at x = 12 (nothing beyond), with a solid 0.5 m step (higher
+// than kStepUpM) over x 6-8, y 0-2.
+World commandWorld() {
+  World world;
+  world.source = "command world";
+  world.levels.push_back({0, 0.0, {{0, 0}, {12, 0}, {12, 4}, {0, 4}}, 0.2});
+  world.levels.push_back({1, 0.5, {{6, 0}, {8, 0}, {8, 2}, {6, 2}}, 0.5});
+  RobotSpec robot;
+  robot.name = "joy";
+  robot.kind = RobotKind::kLeader;
+  robot.command_driven = true;
+  robot.start_xy = Vector2(2.0, 3.0);
+  world.robots.push_back(robot);
+  return world;
+}
+
+TEST(SimulatorTest, ACommandDrivenRobotDrivesItsClampedCommand) {
+  const Simulator sim(commandWorld(), SimConfig{});  // for its caster
+  RouteDriver driver(sim.world().robots[0], sim.world(), sim.rayCaster());
+  EXPECT_TRUE(driver.commandDriven());
+  const double dt_s = 0.1;
+  driver.step(dt_s);  // no command yet: stands still
+  EXPECT_TRUE(driver.lastIncrement().isApprox(Pose2::Identity()));
+
+  driver.setCommand(2.0, 0.0);  // clamped to 0.5 m/s
+  EXPECT_DOUBLE_EQ(driver.command().x(), 0.5);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_FALSE(driver.step(dt_s));
+    EXPECT_NEAR(driver.lastIncrement().translation().x(), 0.05, 1e-12);
+  }
+  EXPECT_NEAR(driver.groundTruth().translation().x(), 2.5, 1e-9);
+
+  driver.setCommand(0.0, -5.0);  // clamped to -1 rad/s
+  driver.step(dt_s);
+  EXPECT_NEAR(yawOf(driver.lastIncrement()), -0.1, 1e-12);
+  EXPECT_NEAR(yawOf(toPose2(driver.groundTruth())), -0.1, 1e-12);
+
+  // An arc of radius v / w: the increment is exactly the arc's chord and turn.
+  driver.setCommand(0.4, 0.5);
+  const Pose2 before = toPose2(driver.groundTruth());
+  for (int i = 0; i < 10; ++i) driver.step(dt_s);
+  const Pose2 moved = before.inverse() * toPose2(driver.groundTruth());
+  const double radius_m = 0.4 / 0.5;
+  EXPECT_NEAR(moved.translation().x(), radius_m * std::sin(0.5), 1e-9);
+  EXPECT_NEAR(moved.translation().y(), radius_m * (1.0 - std::cos(0.5)), 1e-9);
+  EXPECT_NEAR(yawOf(moved), 0.5, 1e-9);
+  EXPECT_FALSE(driver.blocked());
+  EXPECT_FALSE(driver.done());
+  EXPECT_EQ(driver.routeDoneFraction(), 0.0);
+  EXPECT_EQ(driver.routeDurationS(), 0.0);
+  EXPECT_THROW(driver.setCommand(std::nan(""), 0.0), std::invalid_argument);
+}
+
+TEST(SimulatorTest, ACommandDrivenRobotStopsAtTheFloorEdgeAndAtAStepUp) {
+  const Simulator sim(commandWorld(), SimConfig{});
+  const double dt_s = 0.1;
+  const auto drive_east = [&](double y, double until_x) {
+    RobotSpec robot = sim.world().robots[0];
+    robot.start_xy = Vector2(2.0, y);
+    RouteDriver driver(robot, sim.world(), sim.rayCaster());
+    driver.setCommand(0.5, 0.0);
+    for (int i = 0; i < 400 && !driver.blocked(); ++i) driver.step(dt_s);
+    EXPECT_TRUE(driver.blocked());
+    const Vector3 stop = driver.groundTruth().translation();
+    EXPECT_LE(stop.x(), until_x);
+    EXPECT_GT(stop.x(), until_x - RouteDriver::kCommandPieceM - 1e-9);
+    EXPECT_NEAR(stop.z(), 0.0, 1e-12);
+    // The command holds: it stays blocked where it is.
+    driver.step(dt_s);
+    EXPECT_TRUE(driver.blocked());
+    EXPECT_NEAR(driver.groundTruth().translation().x(), stop.x(), 1e-12);
+    EXPECT_NEAR(driver.lastIncrement().translation().norm(), 0.0, 1e-12);
+    // Backing away is free again.
+    driver.setCommand(-0.5, 0.0);
+    driver.step(dt_s);
+    EXPECT_FALSE(driver.blocked());
+    EXPECT_NEAR(driver.groundTruth().translation().x(), stop.x() - 0.05, 1e-9);
+    EXPECT_FALSE(driver.done());
+  };
+  drive_east(3.0, 12.0);  // past the step, to the end of the floor
+  drive_east(1.0, 6.0);   // into the side of the 0.5 m step
+}
+
+TEST(SimulatorTest, ARouteDriverRefusesCommands) {
+  const World world = loadWorld(kWorld);
+  const Simulator sim(world, SimConfig{});
+  RouteDriver driver(world.robots[0], sim.world(), sim.rayCaster());
+  EXPECT_FALSE(driver.commandDriven());
+  EXPECT_THROW(driver.setCommand(0.1, 0.0), std::logic_error);
 }
 
 }  // namespace

@@ -44,9 +44,10 @@ class FollowerNode {
     grid_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kLevelGrid, 10, true);
     timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
     done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
-    scan_sub_ = nh_.subscribe(topics::kScan, 100, &FollowerNode::onScan, this);
-    odom_sub_ = nh_.subscribe(topics::kOdom, 200, &FollowerNode::onOdometry, this);
-    imu_sub_ = nh_.subscribe(topics::kImu, 200, &FollowerNode::onImu, this);
+    // Deep queues: a mapper would rather lag than lose scans (a bag replayed fast, a busy CPU).
+    scan_sub_ = nh_.subscribe(topics::kScan, 1000, &FollowerNode::onScan, this);
+    odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &FollowerNode::onOdometry, this);
+    imu_sub_ = nh_.subscribe(topics::kImu, 2000, &FollowerNode::onImu, this);
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &FollowerNode::onSimStatus, this);
   }
 

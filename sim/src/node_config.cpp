@@ -18,12 +18,14 @@ void loadSimNodeConfig(ConfigReader& reader, bool require_world_file, SimNodeCon
   reader.get("realtime_factor", config.realtime_factor);
   reader.get("progress_period_s", config.progress_period_s);
   reader.get("linger_after_done_s", config.linger_after_done_s);
+  reader.get("max_sim_time_s", config.max_sim_time_s);
   if (reader.has("sim")) {
     ConfigReader sim = reader.child("sim");
     loadSimConfig(sim, config.sim);
   }
   reader.rejectUnknownKeys();
   if (seed >= 0) config.sim.seed = static_cast<std::uint32_t>(seed);
+  if (config.max_sim_time_s < 0.0) reader.fail("max_sim_time_s", "must not be negative");
   if (config.realtime_factor < 0.0) reader.fail("realtime_factor", "must not be negative");
   if (!(config.progress_period_s > 0.0)) reader.fail("progress_period_s", "must be positive");
 }

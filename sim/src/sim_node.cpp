@@ -6,16 +6,16 @@
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 #include "multilevel_mapping/sim/node_config.hpp"
+#include "ros_conversions.hpp"
 
 #include <multilevel_mapping/SimStatus.h>
 
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
-#include <sensor_msgs/Imu.h>
-#include <sensor_msgs/LaserScan.h>
 #include <std_msgs/Header.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
@@ -32,6 +32,11 @@ constexpr char kImu[] = "imu";
 constexpr char kGroundTruth[] = "ground_truth";
 constexpr char kInitialPose[] = "initial_pose";
 constexpr char kFrameDone[] = "frame_done";
+constexpr char kPoints[] = "points";
+constexpr char kImage[] = "camera/image_raw";
+constexpr char kCameraInfo[] = "camera/camera_info";
+constexpr char kRampBoxes[] = "camera/ramp_boxes";
+constexpr char kCmdVel[] = "cmd_vel";
 // Global.
 constexpr char kClock[] = "/clock";
 constexpr char kStatus[] = "/sim/status";
@@ -45,7 +50,7 @@ class SimNode {
     simulator_ = std::make_unique<Simulator>(std::move(world), config_.sim);
     clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>(topics::kClock, 10);
     status_pub_ = nh_.advertise<multilevel_mapping::SimStatus>(topics::kStatus, 1, true);
-    for (const RobotSpec& robot : simulator_->world().robots) advertiseRobot(robot.name);
+    for (const RobotSpec& robot : simulator_->world().robots) advertiseRobot(robot);
     if (config_.lockstep_acks.empty()) {
       for (const RobotSpec& robot : simulator_->world().robots) {
         config_.lockstep_acks.push_back("/" + robot.name + "/" + topics::kFrameDone);
@@ -85,12 +90,16 @@ class SimNode {
         last_progress = ros::WallTime::now();
         printProgress(t, (last_progress - start).toSec());
       }
-      if (simulator_->done()) break;
+      if (simulator_->done() && hasWaypointRobot()) break;
+      if (config_.max_sim_time_s > 0.0 && t >= config_.max_sim_time_s) {
+        ROS_INFO("[sim] max_sim_time_s = %.1f s reached", config_.max_sim_time_s);
+        break;
+      }
     }
     const double t = simulator_->timeS();
     printProgress(t, (ros::WallTime::now() - start).toSec());
     publishStatus(t, true);
-    ROS_INFO("[sim] every route is done at %.1f s sim time", t);
+    ROS_INFO("[sim] run done at %.1f s sim time", t);
     // Latched status and /clock stay available for late subscribers for a while.
     const ros::WallTime until = ros::WallTime::now() + ros::WallDuration(config_.linger_after_done_s);
     while (ros::ok() && ros::WallTime::now() < until) {
@@ -101,30 +110,61 @@ class SimNode {
 
  private:
   struct RobotIo {
-    ros::Publisher scan, odom, imu, ground_truth, initial_pose;
+    ros::Publisher scan, points, image, camera_info, ramp_boxes;  // only for carried sensors
+    ros::Publisher odom, imu, ground_truth, initial_pose;
+    ros::Subscriber cmd_vel;                                      // only for cmd_vel routes
     bool initial_pose_sent = false;
   };
+
+  bool hasWaypointRobot() const {
+    for (const RobotSpec& robot : simulator_->world().robots) {
+      if (!robot.command_driven) return true;
+    }
+    return false;
+  }
 
   void loadConfig(ros::NodeHandle& private_nh) {
     ConfigReader params = ros_conversions::privateParams(private_nh);
     loadSimNodeConfig(params, true, config_);
   }
 
-  void advertiseRobot(const std::string& name) {
+  void advertiseRobot(const RobotSpec& robot) {
+    const std::string& name = robot.name;
     const std::string ns = "/" + name + "/";
     RobotIo& io = robots_[name];
-    io.scan = nh_.advertise<sensor_msgs::LaserScan>(ns + topics::kScan, 100);
-    io.odom = nh_.advertise<nav_msgs::Odometry>(ns + topics::kOdom, 100);
-    io.imu = nh_.advertise<sensor_msgs::Imu>(ns + topics::kImu, 100);
+    const SensorSet& sensors = robot.sensors;
+    const auto mount = [&](const std::string& child, const Pose3& T_base_child) {
+      geometry_msgs::TransformStamped tf;
+      tf.header.frame_id = name + "/base_link";
+      tf.child_frame_id = name + "/" + child;
+      tf.transform = ros_conversions::toTransformMsg(T_base_child);
+      static_mounts_.push_back(tf);
+    };
+    if (sensors.lidar2d) {
+      io.scan = nh_.advertise<sensor_msgs::LaserScan>(ns + topics::kScan, 100);
+      mount("lidar", makePose3(Vector3(0, 0, config_.sim.lidar2d.mount_height_m), 0, 0, 0));
+    }
+    if (sensors.lidar3d) {
+      io.points = nh_.advertise<sensor_msgs::PointCloud2>(ns + topics::kPoints, 20);
+      mount("lidar3d", makePose3(Vector3(0, 0, config_.sim.lidar3d.mount_height_m), 0, 0, 0));
+    }
+    if (sensors.camera) {
+      io.image = nh_.advertise<sensor_msgs::Image>(ns + topics::kImage, 20);
+      io.camera_info = nh_.advertise<sensor_msgs::CameraInfo>(ns + topics::kCameraInfo, 20);
+      io.ramp_boxes = nh_.advertise<multilevel_mapping::ImageBoxArray>(ns + topics::kRampBoxes, 20);
+      mount("camera_optical", cameraOpticalInBase(config_.sim.camera));
+    }
+    if (sensors.odometry) io.odom = nh_.advertise<nav_msgs::Odometry>(ns + topics::kOdom, 100);
+    if (sensors.imu) io.imu = nh_.advertise<sensor_msgs::Imu>(ns + topics::kImu, 100);
     io.ground_truth = nh_.advertise<nav_msgs::Odometry>(ns + topics::kGroundTruth, 1000);
     io.initial_pose = nh_.advertise<geometry_msgs::PoseWithCovarianceStamped>(
         ns + topics::kInitialPose, 1, true);
-    geometry_msgs::TransformStamped mount;
-    mount.header.frame_id = name + "/base_link";
-    mount.child_frame_id = name + "/lidar";
-    mount.transform = ros_conversions::toTransformMsg(
-        makePose3(Vector3(0.0, 0.0, config_.sim.lidar2d.mount_height_m), 0.0, 0.0, 0.0));
-    static_mounts_.push_back(mount);
+    if (robot.command_driven) {
+      io.cmd_vel = nh_.subscribe<geometry_msgs::Twist>(
+          ns + topics::kCmdVel, 10, [this, name](const geometry_msgs::Twist::ConstPtr& msg) {
+            simulator_->setCommand(name, msg->linear.x, msg->angular.z);
+          });
+    }
     static_broadcaster_.sendTransform(static_mounts_);
   }
 
@@ -136,12 +176,15 @@ class SimNode {
     std::vector<std::pair<std::string, const ros::Publisher*>> needed;
     for (const auto& [name, io] : robots_) {
       if (acks_.count("/" + name + "/" + topics::kFrameDone) == 0) continue;
-      for (const ros::Publisher* pub : {&io.scan, &io.odom, &io.imu}) needed.emplace_back(pub->getTopic(), pub);
+      for (const ros::Publisher* pub : {&io.scan, &io.points, &io.image, &io.odom, &io.imu}) {
+        if (*pub) needed.emplace_back(pub->getTopic(), pub);
+      }
     }
     const auto has_subscriber = [this](const std::string& topic) {
       for (const auto& [name, io] : robots_) {
-        for (const ros::Publisher* pub : {&io.scan, &io.odom, &io.imu, &io.ground_truth}) {
-          if (pub->getTopic() == topic) return pub->getNumSubscribers() > 0;
+        for (const ros::Publisher* pub : {&io.scan, &io.points, &io.image, &io.odom, &io.imu,
+                                          &io.ground_truth}) {
+          if (*pub && pub->getTopic() == topic) return pub->getNumSubscribers() > 0;
         }
       }
       return false;
@@ -203,6 +246,7 @@ class SimNode {
   }
 
   void publishFrame(const RobotFrame& frame);
+  nav_msgs::Odometry groundTruth(const RobotFrame& frame, const std::string& base, double dt);
 
   void publishStatus(double t, bool done) {
     multilevel_mapping::SimStatus status;
@@ -239,7 +283,8 @@ class SimNode {
 void SimNode::publishFrame(const RobotFrame& frame) {
   RobotIo& io = robots_.at(frame.robot);
   const ros::Time stamp(frame.stamp_s);
-  const std::string base = frame.robot + "/base_link";
+  const std::string prefix = frame.robot + "/";
+  const std::string base = prefix + "base_link";
   const double dt = config_.sim.dt_s;
 
   if (!io.initial_pose_sent) {
@@ -254,47 +299,40 @@ void SimNode::publishFrame(const RobotFrame& frame) {
     io.initial_pose_sent = true;
   }
 
-  const Pose3 T_odom_base = makePose3(
-      Vector3(frame.T_odom_base.translation().x(), frame.T_odom_base.translation().y(), 0.0), 0.0,
-      0.0, yawOf(frame.T_odom_base));
-  geometry_msgs::TransformStamped tf;
-  tf.header.stamp = stamp;
-  tf.header.frame_id = frame.robot + "/odom";
-  tf.child_frame_id = base;
-  tf.transform = ros_conversions::toTransformMsg(T_odom_base);
-  tf_broadcaster_.sendTransform(tf);
-
-  nav_msgs::Odometry odom;
-  odom.header = tf.header;
-  odom.child_frame_id = base;
-  odom.pose.pose = ros_conversions::toPoseMsg(T_odom_base);
-  io.odom.publish(odom);
-
-  sensor_msgs::Imu imu;
-  imu.header.stamp = stamp;
-  imu.header.frame_id = base;
-  imu.orientation.x = frame.imu.orientation.x();
-  imu.orientation.y = frame.imu.orientation.y();
-  imu.orientation.z = frame.imu.orientation.z();
-  imu.orientation.w = frame.imu.orientation.w();
-  imu.angular_velocity.x = frame.imu.angular_velocity_radps.x();
-  imu.angular_velocity.y = frame.imu.angular_velocity_radps.y();
-  imu.angular_velocity.z = frame.imu.angular_velocity_radps.z();
-  imu.linear_acceleration.x = frame.imu.linear_acceleration_mps2.x();
-  imu.linear_acceleration.y = frame.imu.linear_acceleration_mps2.y();
-  imu.linear_acceleration.z = frame.imu.linear_acceleration_mps2.z();
-  const ImuNoise& noise = config_.sim.imu;
-  imu.orientation_covariance = {std::pow(noise.orientation_sigma_rad, 2), 0, 0, 0,
-                                std::pow(noise.orientation_sigma_rad, 2), 0, 0, 0,
-                                std::pow(noise.yaw_sigma_rad, 2)};
-  for (int i = 0; i < 3; ++i) {
-    imu.angular_velocity_covariance[4 * i] = std::pow(noise.gyro_sigma_radps, 2);
-    imu.linear_acceleration_covariance[4 * i] = std::pow(noise.accel_sigma_mps2, 2);
+  if (io.odom) {
+    const Pose3 T_odom_base = makePose3(
+        Vector3(frame.T_odom_base.translation().x(), frame.T_odom_base.translation().y(), 0.0),
+        0.0, 0.0, yawOf(frame.T_odom_base));
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = stamp;
+    tf.header.frame_id = prefix + "odom";
+    tf.child_frame_id = base;
+    tf.transform = ros_conversions::toTransformMsg(T_odom_base);
+    tf_broadcaster_.sendTransform(tf);
+    nav_msgs::Odometry odom;
+    odom.header = tf.header;
+    odom.child_frame_id = base;
+    odom.pose.pose = ros_conversions::toPoseMsg(T_odom_base);
+    io.odom.publish(odom);
   }
-  io.imu.publish(imu);
+  if (io.imu) io.imu.publish(conversions::toImu(frame.imu, config_.sim.imu, base, frame.stamp_s));
+  io.ground_truth.publish(groundTruth(frame, base, dt));
+  if (io.points && frame.scan3d) {
+    io.points.publish(conversions::toPointCloud2(*frame.scan3d, prefix + "lidar3d"));
+  }
+  if (io.image && frame.camera) {
+    const std::string optical = prefix + "camera_optical";
+    io.image.publish(conversions::toImage(*frame.camera, optical));
+    io.camera_info.publish(conversions::toCameraInfo(config_.sim.camera, optical, frame.stamp_s));
+    io.ramp_boxes.publish(conversions::toImageBoxes(*frame.camera, optical));
+  }
+  // The scan last: a follower that has it has every other input of the frame too.
+  if (io.scan && frame.scan) io.scan.publish(conversions::toLaserScan(*frame.scan, prefix + "lidar", dt));
+}
 
+nav_msgs::Odometry SimNode::groundTruth(const RobotFrame& frame, const std::string& base, double dt) {
   nav_msgs::Odometry truth;
-  truth.header.stamp = stamp;
+  truth.header.stamp = ros::Time(frame.stamp_s);
   truth.header.frame_id = "map";
   truth.child_frame_id = base;
   truth.pose.pose = ros_conversions::toPoseMsg(frame.T_world_base);
@@ -311,21 +349,7 @@ void SimNode::publishFrame(const RobotFrame& frame) {
     truth.twist.twist.angular.z = rotation.axis().z() * rotation.angle() / dt;
   }
   previous_truth_[frame.robot] = frame.T_world_base;
-  io.ground_truth.publish(truth);
-
-  sensor_msgs::LaserScan scan;
-  scan.header.stamp = stamp;
-  scan.header.frame_id = frame.robot + "/lidar";
-  scan.angle_min = static_cast<float>(frame.scan.angle_min_rad);
-  scan.angle_increment = static_cast<float>(frame.scan.angle_increment_rad);
-  scan.angle_max = static_cast<float>(frame.scan.angle_min_rad +
-                                      frame.scan.angle_increment_rad *
-                                          static_cast<double>(frame.scan.ranges_m.size() - 1));
-  scan.scan_time = static_cast<float>(dt);
-  scan.range_min = static_cast<float>(frame.scan.range_min_m);
-  scan.range_max = static_cast<float>(frame.scan.range_max_m);
-  scan.ranges = frame.scan.ranges_m;
-  io.scan.publish(scan);
+  return truth;
 }
 
 }  // namespace mlm::sim

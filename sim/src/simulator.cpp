@@ -2,10 +2,13 @@
 
 #include "multilevel_mapping/sim/mesh.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+
 namespace mlm::sim {
 namespace {
 
-enum class Stream : std::uint32_t { kOdometry = 0, kImu = 1, kLidar = 2 };
+enum class Stream : std::uint32_t { kOdometry = 0, kImu = 1, kLidar = 2, kLidar3d = 3, kCamera = 4 };
 
 std::mt19937_64 makeRng(std::uint32_t seed, std::size_t robot, Stream stream) {
   std::seed_seq sequence{seed, static_cast<std::uint32_t>(robot),
@@ -22,6 +25,14 @@ void loadSimConfig(ConfigReader& reader, SimConfig& config) {
     ConfigReader section = reader.child("lidar2d");
     loadLidar2dConfig(section, config.lidar2d);
   }
+  if (reader.has("lidar3d")) {
+    ConfigReader section = reader.child("lidar3d");
+    loadLidar3dConfig(section, config.lidar3d);
+  }
+  if (reader.has("camera")) {
+    ConfigReader section = reader.child("camera");
+    loadCameraConfig(section, config.camera);
+  }
   if (reader.has("imu")) {
     ConfigReader section = reader.child("imu");
     loadImuNoise(section, config.imu);
@@ -33,7 +44,7 @@ void loadSimConfig(ConfigReader& reader, SimConfig& config) {
 Simulator::Simulator(World world, SimConfig config)
     : world_(std::move(world)),
       config_(std::move(config)),
-      caster_(std::make_unique<RayCaster>(buildWorldMesh(world_))) {
+      caster_(makeRayCaster(buildWorldMesh(world_))) {
   for (std::size_t i = 0; i < world_.robots.size(); ++i) {
     drivers_.emplace_back(world_.robots[i], world_, *caster_);
     RobotState state;
@@ -41,6 +52,8 @@ Simulator::Simulator(World world, SimConfig config)
     state.odometry_rng = makeRng(config_.seed, i, Stream::kOdometry);
     state.imu_rng = makeRng(config_.seed, i, Stream::kImu);
     state.lidar_rng = makeRng(config_.seed, i, Stream::kLidar);
+    state.lidar3d_rng = makeRng(config_.seed, i, Stream::kLidar3d);
+    state.camera_rng = makeRng(config_.seed, i, Stream::kCamera);
     states_.push_back(std::move(state));
   }
 }
@@ -72,10 +85,23 @@ RobotFrame Simulator::makeFrame(std::size_t index) {
   frame.stamp_s = timeS();
   frame.T_world_base = driver.groundTruth();
   frame.T_odom_base = state.T_odom_base;
+  frame.sensors = driver.spec().sensors;
+  // Every stream draws only for its own sensor: adding a camera to a robot leaves its LiDAR
+  // noise as it was.
   frame.imu = sampleImu(state.T_world_base_prev, frame.T_world_base, config_.dt_s, config_.imu,
                         state.imu_rng);
-  frame.scan = simulateScan(*caster_, frame.T_world_base, config_.lidar2d, frame.stamp_s,
-                            state.lidar_rng);
+  if (frame.sensors.lidar2d) {
+    frame.scan = simulateScan(*caster_, frame.T_world_base, config_.lidar2d, frame.stamp_s,
+                              state.lidar_rng);
+  }
+  if (frame.sensors.lidar3d) {
+    frame.scan3d = simulateScan3d(*caster_, frame.T_world_base, config_.lidar3d,
+                                  world_.materials, frame.stamp_s, state.lidar3d_rng);
+  }
+  if (frame.sensors.camera) {
+    frame.camera = renderCamera(*caster_, world_, frame.T_world_base, config_.camera,
+                                frame.stamp_s, state.camera_rng);
+  }
   frame.true_level = driver.level();
   frame.route_done_fraction = driver.routeDoneFraction();
   return frame;
@@ -83,20 +109,31 @@ RobotFrame Simulator::makeFrame(std::size_t index) {
 
 bool Simulator::done() const {
   for (const RouteDriver& driver : drivers_) {
-    if (!driver.done()) return false;
+    if (!driver.commandDriven() && !driver.done()) return false;
   }
   return true;
 }
 
+void Simulator::setCommand(const std::string& robot, double linear_mps, double angular_radps) {
+  for (RouteDriver& driver : drivers_) {
+    if (driver.spec().name == robot) {
+      driver.setCommand(linear_mps, angular_radps);
+      return;
+    }
+  }
+  throw std::invalid_argument("Simulator::setCommand: no robot named '" + robot + "'");
+}
+
 double Simulator::routeDoneFraction() const {
-  if (done()) return 1.0;
   double done_s = 0.0;
   double total_s = 0.0;
   for (const RouteDriver& driver : drivers_) {
+    if (driver.commandDriven()) continue;
     done_s += driver.routeDoneFraction() * driver.routeDurationS();
     total_s += driver.routeDurationS();
   }
-  return total_s > 0.0 ? std::clamp(done_s / total_s, 0.0, 1.0) : 1.0;
+  // Only waypoint routes have a duration; a run of command-driven robots reports 0.
+  return total_s > 0.0 ? std::clamp(done_s / total_s, 0.0, 1.0) : 0.0;
 }
 
 }  // namespace mlm::sim

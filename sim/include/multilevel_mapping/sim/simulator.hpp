@@ -3,7 +3,9 @@
 #pragma once
 
 #include "multilevel_mapping/common/config.hpp"
+#include "multilevel_mapping/sim/camera.hpp"
 #include "multilevel_mapping/sim/lidar2d.hpp"
+#include "multilevel_mapping/sim/lidar3d.hpp"
 #include "multilevel_mapping/sim/noise.hpp"
 #include "multilevel_mapping/sim/ray_caster.hpp"
 #include "multilevel_mapping/sim/robot_motion.hpp"
@@ -11,6 +13,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -22,11 +25,13 @@ struct SimConfig {
   double dt_s = 0.1;       ///< step [s], > 0; every sensor is sampled once per step
   std::uint32_t seed = 1;  ///< seed of every noise draw
   Lidar2dConfig lidar2d;
+  Lidar3dConfig lidar3d;
+  CameraConfig camera;
   ImuNoise imu;
 };
 
-/// Reads keys dt_s, seed and the optional sections lidar2d (see loadLidar2dConfig) and imu
-/// (see loadImuNoise). Throws InputError on an unknown key or dt_s <= 0.
+/// Reads keys dt_s, seed and the optional sections lidar2d, lidar3d, camera and imu (see
+/// loadLidar2dConfig, loadLidar3dConfig, loadCameraConfig, loadImuNoise). Throws InputError on an unknown key or dt_s <= 0.
 void loadSimConfig(ConfigReader& reader, SimConfig& config);
 
 /// What one robot senses at one step, with the ground truth beside it.
@@ -36,8 +41,11 @@ struct RobotFrame {
   double stamp_s = 0.0;          ///< sim time [s]
   Pose3 T_world_base;            ///< ground truth
   Pose2 T_odom_base;             ///< noisy wheel odometry; identity at t = 0
+  SensorSet sensors;             ///< what the robot carries: the fields below that are set
   ImuSample imu;
-  Scan2d scan;
+  std::optional<Scan2d> scan;    ///< 2D LiDAR sweep
+  std::optional<Scan3d> scan3d;  ///< 3D LiDAR turn
+  std::optional<CameraFrame> camera;  ///< RGB image with the ground-truth ramp boxes
   LevelId true_level = 0;        ///< level of the floor under the robot (the lower on a ramp)
   double route_done_fraction = 0.0;  ///< [0, 1]
 };
@@ -56,8 +64,13 @@ class Simulator {
   std::vector<RobotFrame> step();
 
   double timeS() const { return static_cast<double>(steps_) * config_.dt_s; }
-  /// True once every route is finished.
+  /// True once every waypoint route is finished (robots driven by velocity commands do not
+  /// count: a run of only those never ends by itself).
   bool done() const;
+  /// Velocity command for a robot with `route: cmd_vel` (clamped to its limits, held until the
+  /// next). Throws std::invalid_argument for an unknown robot, std::logic_error for a robot
+  /// that drives a waypoint route.
+  void setCommand(const std::string& robot, double linear_mps, double angular_radps);
   /// Share of all routes done, weighted by each route's planned duration; 1 once done().
   double routeDoneFraction() const;
   const World& world() const { return world_; }
@@ -72,6 +85,8 @@ class Simulator {
     std::mt19937_64 odometry_rng;
     std::mt19937_64 imu_rng;
     std::mt19937_64 lidar_rng;
+    std::mt19937_64 lidar3d_rng;
+    std::mt19937_64 camera_rng;
   };
 
   RobotFrame makeFrame(std::size_t index);
