@@ -1,12 +1,16 @@
 // Benchmarks of the simulator's LiDARs and of the follower's per-scan mapping, on the default
 // world, from poses along the follower's route. Families: SimLidar2d/{embree, bvh, brute_force
 // (every triangle per beam)}, SimLidar3d/{embree, bvh} (one 28,800-beam VLP-16 turn),
-// FollowerScan/ours (dead reckoning + level gating + log-odds ray casting of one scan).
+// SimCamera/{embree, bvh} (one 320x240 frame), SimStep/four_ramps (a step of the whole
+// simulation: a leader with 3D LiDAR and camera, a follower with 2D LiDAR), FollowerScan/ours
+// (dead reckoning + level gating + log-odds ray casting of one scan).
 #include "multilevel_mapping/follower/follower_mapper.hpp"
 #include "multilevel_mapping/sim/lidar3d.hpp"
 #include "multilevel_mapping/sim/simulator.hpp"
 
 #include <benchmark/benchmark.h>
+
+#include <optional>
 
 namespace {
 
@@ -119,6 +123,38 @@ void FollowerScan_ours(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
+void SimCamera(benchmark::State& state, mlm::sim::RayCasterBackend backend) {
+  const mlm::sim::CameraConfig config;  // 320x240
+  const mlm::sim::RayCaster& chosen = caster(backend);
+  std::mt19937_64 rng(1);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& frame = routeFrames()[i++ % routeFrames().size()];
+    benchmark::DoNotOptimize(
+        mlm::sim::renderCamera(chosen, defaultWorld(), frame.T_world_base, config, 0.0, rng));
+  }
+  state.SetItemsProcessed(state.iterations() * config.width * config.height);
+}
+
+// One step of the whole simulation (every robot, every sensor it carries, no pipeline) on the
+// paper-like world with a leader (3D LiDAR, camera) and a follower (2D LiDAR). The counter
+// real_time_factor is simulated seconds per wall second.
+void SimStep(benchmark::State& state) {
+  const mlm::sim::World world = mlm::sim::loadWorld(MLM_SOURCE_DIR "/sim/worlds/four_ramps.yaml");
+  std::optional<mlm::sim::Simulator> simulator;
+  for (auto _ : state) {
+    if (!simulator || simulator->done()) {
+      state.PauseTiming();
+      simulator.emplace(world, mlm::sim::SimConfig{});
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(simulator->step());
+  }
+  state.counters["real_time_factor"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * mlm::sim::SimConfig{}.dt_s,
+      benchmark::Counter::kIsRate);
+}
+
 }  // namespace
 
 BENCHMARK_CAPTURE(SimLidar2d, embree, mlm::sim::RayCasterBackend::kEmbree)
@@ -134,6 +170,13 @@ BENCHMARK_CAPTURE(SimLidar3d, embree, mlm::sim::RayCasterBackend::kEmbree)
 BENCHMARK_CAPTURE(SimLidar3d, bvh, mlm::sim::RayCasterBackend::kBvh)
     ->Name("SimLidar3d/bvh")
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(SimCamera, embree, mlm::sim::RayCasterBackend::kEmbree)
+    ->Name("SimCamera/embree")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(SimCamera, bvh, mlm::sim::RayCasterBackend::kBvh)
+    ->Name("SimCamera/bvh")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(SimStep)->Name("SimStep/four_ramps")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(FollowerScan_ours)->Name("FollowerScan/ours")->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -42,6 +42,7 @@ sim:
     light_direction: [-0.3, -0.2, -1.0]
     ambient: 0.35
     exposure: 1.0
+    rate_hz: 5.0              # frames per second (rendered every round(1 / (rate_hz dt_s)) steps)
   imu:
     orientation_sigma_rad: 0.003   # roll and pitch
     yaw_sigma_rad: 0.01

@@ -10,9 +10,11 @@
   <arg name="output_dir" default="$(find multilevel_mapping)/output/replay"/>
   <arg name="exit_when_done" default="true"/>
   <param name="/use_sim_time" value="true"/>
-  <!-- Waits until every recorded topic has a subscriber, so no first message is lost. -->
-  <node pkg="rosbag" type="play" name="player" output="screen"
-        args="--clock --wait-for-subscribers -r $(arg rate) $(arg bag)"/>
+  <!-- Plays once the base station hears the follower and every recorded topic has a
+       subscriber, so no first message is lost. -->
+  <node pkg="multilevel_mapping" type="play_when_ready.py" name="player" output="screen"
+        args="--ready-topics /base_station/frame_done -- --clock --wait-for-subscribers
+              -r $(arg rate) $(arg bag)"/>
   <include file="$(find multilevel_mapping)/launch/follower.launch">
     <arg name="robot" value="$(arg robot)"/>
   </include>

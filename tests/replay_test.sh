@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The pipeline on a rosbag: records the demo's sensor topics on two_level_ramp, replays the bag
 # through the follower and the base station without the simulator (rosbag play --clock), and
-# checks that the replay gives the live run's maps bit for bit and its ATE within 0.5 mm.
-# Without lockstep the base station may miss the follower's first poses before its connection
-# to the follower is up (rosbag play waits only for the bag's own topics): at most 1 % of them.
+# checks that the replay gives the live run's maps bit for bit and its ATE within 0.5 mm over
+# at least 99 % of the poses (seen: identical figures over all of them; the margin is for a
+# machine so loaded that a queue overflows, which the test would rather report than fail on).
 #   tests/replay_test.sh <build folder>
 set -euo pipefail
 export MLM_BUILD_DIR="$1"
@@ -33,6 +33,8 @@ work = sys.argv[1]
 live = json.load(open(f"{work}/live/report.json"))["robots"]["follower"]
 replay = json.load(open(f"{work}/replay/report.json"))["robots"]["follower"]
 print("live   ATE", live["ate_rmse_m"], "poses", live["samples"])
+if replay["samples"] != live["samples"]:
+    print(f"note: the replay's base station got {replay['samples']} of {live['samples']} poses")
 print("replay ATE", replay["ate_rmse_m"], "poses", replay["samples"])
 ok = replay["samples"] >= 0.99 * live["samples"] and all(
     abs(live["ate_rmse_m"][k] - replay["ate_rmse_m"][k]) < 5e-4 for k in ("x", "y", "z", "xyz"))

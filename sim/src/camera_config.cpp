@@ -26,6 +26,7 @@ void loadCameraConfig(ConfigReader& reader, CameraConfig& config) {
   config.light_direction = Vector3(light[0], light[1], light[2]);
   reader.get("ambient", config.ambient);
   reader.get("exposure", config.exposure);
+  reader.get("rate_hz", config.rate_hz);
   reader.rejectUnknownKeys();
   if (config.width <= 0 || config.width > kMaxSide) reader.fail("width", "must lie in [1, 8192]");
   if (config.height <= 0 || config.height > kMaxSide) {
@@ -45,6 +46,7 @@ void loadCameraConfig(ConfigReader& reader, CameraConfig& config) {
   }
   if (!(config.ambient >= 0.0)) reader.fail("ambient", "must not be negative");
   if (!(config.exposure > 0.0)) reader.fail("exposure", "must be positive");
+  if (!(config.rate_hz > 0.0)) reader.fail("rate_hz", "must be positive");
 }
 
 CameraIntrinsics intrinsics(const CameraConfig& config) {

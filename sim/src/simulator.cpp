@@ -3,6 +3,8 @@
 #include "multilevel_mapping/sim/mesh.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <future>
 #include <stdexcept>
 
 namespace mlm::sim {
@@ -94,17 +96,28 @@ RobotFrame Simulator::makeFrame(std::size_t index) {
     frame.scan = simulateScan(*caster_, frame.T_world_base, config_.lidar2d, frame.stamp_s,
                               state.lidar_rng);
   }
+  // The camera renders on a second thread while the 3D LiDAR casts on this one: both only
+  // read the caster, and each draws from its own stream, so the frames stay bit-identical.
+  std::future<CameraFrame> camera;
+  if (frame.sensors.camera && steps_ % cameraPeriodSteps() == 0) {
+    camera = std::async(std::launch::async, [this, &frame, &state] {
+      return renderCamera(*caster_, world_, frame.T_world_base, config_.camera, frame.stamp_s,
+                          state.camera_rng);
+    });
+  }
   if (frame.sensors.lidar3d) {
     frame.scan3d = simulateScan3d(*caster_, frame.T_world_base, config_.lidar3d,
                                   world_.materials, frame.stamp_s, state.lidar3d_rng);
   }
-  if (frame.sensors.camera) {
-    frame.camera = renderCamera(*caster_, world_, frame.T_world_base, config_.camera,
-                                frame.stamp_s, state.camera_rng);
-  }
+  if (camera.valid()) frame.camera = camera.get();
   frame.true_level = driver.level();
   frame.route_done_fraction = driver.routeDoneFraction();
   return frame;
+}
+
+std::uint64_t Simulator::cameraPeriodSteps() const {
+  return std::max<std::uint64_t>(
+      1, static_cast<std::uint64_t>(std::llround(1.0 / (config_.camera.rate_hz * config_.dt_s))));
 }
 
 bool Simulator::done() const {

@@ -29,6 +29,10 @@ struct CameraConfig {
   Vector3 light_direction{-0.3, -0.2, -1.0};
   double ambient = 0.35;   ///< ambient light, relative to the directional light's 1, >= 0
   double exposure = 1.0;   ///< gain on the linear radiance before gamma, > 0
+  /// Frames per second [Hz], > 0; the simulator renders every round(1 / (rate_hz dt)) steps
+  /// (at least every step). 5 Hz is what the ramp detector needs and keeps a leader's
+  /// simulation well above 20x real time; a Kinect gives up to 30.
+  double rate_hz = 5.0;
 };
 
 /// Reads keys width, height, horizontal_fov_deg, mount_height_m, mount_pitch_deg, max_range_m,

@@ -45,7 +45,7 @@ struct RobotFrame {
   ImuSample imu;
   std::optional<Scan2d> scan;    ///< 2D LiDAR sweep
   std::optional<Scan3d> scan3d;  ///< 3D LiDAR turn
-  std::optional<CameraFrame> camera;  ///< RGB image with the ground-truth ramp boxes
+  std::optional<CameraFrame> camera;  ///< RGB image with the ground-truth ramp boxes, at rate_hz
   LevelId true_level = 0;        ///< level of the floor under the robot (the lower on a ramp)
   double route_done_fraction = 0.0;  ///< [0, 1]
 };
@@ -90,6 +90,7 @@ class Simulator {
   };
 
   RobotFrame makeFrame(std::size_t index);
+  std::uint64_t cameraPeriodSteps() const;
 
   World world_;
   SimConfig config_;
