@@ -31,7 +31,9 @@ struct Triangle {
 ///   triangles and the vertical face under the higher edge kWall (no bottom face);
 /// - each wall polyline segment as a box (kWall), lengthened by half the thickness at joints
 ///   so that corners close;
-/// - each box as a box (kObject).
+/// - each box as a box (kObject);
+/// - each pillar as a `sides`-gon prism (kObject).
+/// Every triangle carries its solid's material, and every face of ramp k carries ramp = k.
 std::vector<Triangle> buildWorldMesh(const World& world);
 
 /// Cuts the triangles with the horizontal plane at `z_m`: each triangle that crosses the plane
