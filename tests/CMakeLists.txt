@@ -8,6 +8,12 @@ mlm_target_options(demo_outputs_test)
 add_rostest(demo_two_level_ramp.test
   ARGS output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_two_level_ramp
   DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
+# The other built-in worlds run to their end in the demo (with a leader: 3D LiDAR and camera).
+foreach(world four_ramps mezzanine long_corridor)
+  add_rostest(demo_world.test
+    ARGS world:=${world} output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_${world}
+    DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
+endforeach()
 
 mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_base_station_core)
 

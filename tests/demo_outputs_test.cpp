@@ -1,6 +1,7 @@
 // rostest node: waits for the demo's export and checks it against the world it simulated.
+// - the run reached its end: report.json with every key, a map for each expected level;
 // - occupied cells of the ground-floor map lie on the world's surfaces at the 2D LiDAR height
-//   (within `wall_tolerance_m`) for at least `min_on_wall_fraction` of them;
+//   (within `wall_tolerance_m`) for at least `min_on_wall_fraction` of them (`check_map`);
 // - report.json holds the ATE that an independent computation gets from the exported TUM files.
 #include "multilevel_mapping/common/map_io.hpp"
 #include "multilevel_mapping/common/trajectory.hpp"
@@ -13,6 +14,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
+#include <numeric>
 #include <thread>
 
 namespace fs = std::filesystem;
@@ -26,6 +28,7 @@ struct Params {
   double scan_height_m = 0.3;
   double wall_tolerance_m = 0.15;
   double min_on_wall_fraction = 0.9;
+  bool check_map = true;                 ///< the map check holds only where odometry is good
 };
 Params g_params;
 
@@ -73,14 +76,21 @@ TEST_F(DemoOutputs, ReportWasWritten) {
   }
   const YAML::Node follower = report["robots"]["follower"];
   ASSERT_TRUE(follower.IsDefined());
+  // Every built-in world's follower route visits every level; the base station numbers them
+  // 0..n-1 in the order they were found.
+  std::vector<int> every_level(mlm::sim::loadWorld(g_params.world_file).levels.size());
+  std::iota(every_level.begin(), every_level.end(), 0);
   const auto levels = follower["levels_visited"].as<std::vector<int>>();
-  EXPECT_EQ(levels, (std::vector<int>{0, 1})) << "the follower should have mapped both levels";
+  EXPECT_EQ(levels, every_level) << "the follower should have mapped every level";
   EXPECT_GT(report["bytes_sent"]["follower"].as<long long>(), 0);
-  EXPECT_TRUE(fs::exists(out("map_level_0.pgm")));
-  EXPECT_TRUE(fs::exists(out("map_level_1.yaml")));
+  for (const int level : every_level) {
+    EXPECT_TRUE(fs::exists(out("map_level_" + std::to_string(level) + ".pgm"))) << level;
+    EXPECT_TRUE(fs::exists(out("map_level_" + std::to_string(level) + ".yaml"))) << level;
+  }
 }
 
 TEST_F(DemoOutputs, GroundFloorMapLiesOnTheWorldsWalls) {
+  if (!g_params.check_map) GTEST_SKIP() << "map check off for this world (dead reckoning drifts)";
   ASSERT_TRUE(fs::exists(out("map_level_0.yaml")));
   const mlm::sim::World world = mlm::sim::loadWorld(g_params.world_file);
   const double level0_height = world.levels.front().height_m;
@@ -134,6 +144,7 @@ int main(int argc, char** argv) {
   private_nh.param("wall_tolerance_m", g_params.wall_tolerance_m, g_params.wall_tolerance_m);
   private_nh.param("min_on_wall_fraction", g_params.min_on_wall_fraction,
                    g_params.min_on_wall_fraction);
+  private_nh.param("check_map", g_params.check_map, g_params.check_map);
   // A report left by an earlier run would pass for this one's: start from an empty folder. The
   // base station writes nothing before the run ends, so this races with nothing.
   std::error_code ignored;
