@@ -39,15 +39,8 @@ void loadLidar2dConfig(ConfigReader& reader, Lidar2dConfig& config) {
   if (config.beams * config.angle_increment_rad > 2.0 * M_PI + 1e-9) {
     reader.fail("beams", "beams * angle_increment exceeds 360 deg");
   }
-  if (!(config.range_min_m >= 0.0 && config.range_min_m < config.range_max_m)) {
-    reader.fail("range_min_m", "needs 0 <= range_min_m < range_max_m");
-  }
-  if (!(config.range_noise_sigma_m >= 0.0)) {
-    reader.fail("range_noise_sigma_m", "must not be negative");
-  }
-  if (!(config.dropout_probability >= 0.0 && config.dropout_probability <= 1.0)) {
-    reader.fail("dropout_probability", "must lie in [0, 1]");
-  }
+  checkRangeModel(reader, config.range_min_m, config.range_max_m, config.range_noise_sigma_m,
+                  config.dropout_probability);
 }
 
 Scan2d simulateScan(const RayCaster& caster, const Pose3& T_world_base,

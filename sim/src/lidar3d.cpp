@@ -48,15 +48,8 @@ void loadLidar3dConfig(ConfigReader& reader, Lidar3dConfig& config) {
   if (!(config.azimuth_increment_deg > 0.0 && config.azimuth_increment_deg <= 360.0)) {
     reader.fail("azimuth_increment_deg", "must lie in (0, 360]");
   }
-  if (!(config.range_min_m >= 0.0 && config.range_min_m < config.range_max_m)) {
-    reader.fail("range_min_m", "needs 0 <= range_min_m < range_max_m");
-  }
-  if (!(config.range_noise_sigma_m >= 0.0)) {
-    reader.fail("range_noise_sigma_m", "must not be negative");
-  }
-  if (!(config.dropout_probability >= 0.0 && config.dropout_probability <= 1.0)) {
-    reader.fail("dropout_probability", "must lie in [0, 1]");
-  }
+  checkRangeModel(reader, config.range_min_m, config.range_max_m, config.range_noise_sigma_m,
+                  config.dropout_probability);
 }
 
 int lidar3dColumns(const Lidar3dConfig& config) {

@@ -53,6 +53,17 @@ Pose2 sampleOdometryIncrement(const Pose2& true_increment, const OdometryNoise& 
                    rot1_hat + rot2_hat);
 }
 
+void checkRangeModel(const ConfigReader& reader, double range_min_m, double range_max_m,
+                     double range_noise_sigma_m, double dropout_probability) {
+  if (!(range_min_m >= 0.0 && range_min_m < range_max_m)) {
+    reader.fail("range_min_m", "needs 0 <= range_min_m < range_max_m");
+  }
+  if (!(range_noise_sigma_m >= 0.0)) reader.fail("range_noise_sigma_m", "must not be negative");
+  if (!(dropout_probability >= 0.0 && dropout_probability <= 1.0)) {
+    reader.fail("dropout_probability", "must lie in [0, 1]");
+  }
+}
+
 void loadImuNoise(ConfigReader& reader, ImuNoise& noise) {
   readSigma(reader, "orientation_sigma_rad", noise.orientation_sigma_rad);
   readSigma(reader, "yaw_sigma_rad", noise.yaw_sigma_rad);

@@ -24,6 +24,12 @@ double sampleStandardNormal(std::mt19937_64& rng);
 Pose2 sampleOdometryIncrement(const Pose2& true_increment, const OdometryNoise& noise,
                               std::mt19937_64& rng);
 
+/// Checks the range model keys shared by the LiDAR configs (range_min_m, range_max_m,
+/// range_noise_sigma_m, dropout_probability): 0 <= min < max, sigma >= 0, dropout in [0, 1].
+/// Throws InputError through `reader` naming the first bad key.
+void checkRangeModel(const ConfigReader& reader, double range_min_m, double range_max_m,
+                     double range_noise_sigma_m, double dropout_probability);
+
 /// IMU noise, each a standard deviation.
 struct ImuNoise {
   double orientation_sigma_rad = 0.003;  ///< roll and pitch [rad]
