@@ -177,5 +177,15 @@ TEST(ConfigTest, RequireThrowsWhenMissing) {
             "f.yaml: value: required key is missing");
 }
 
+TEST(ConfigReader, TellsScalarsFromListsAndMappings) {
+  const ConfigReader reader =
+      ConfigReader::fromString("a: cmd_vel\nb: [1, 2]\nc: {d: 1}\ne: 3", "f.yaml");
+  EXPECT_TRUE(reader.isScalar("a"));
+  EXPECT_TRUE(reader.isScalar("e"));
+  EXPECT_FALSE(reader.isScalar("b"));
+  EXPECT_FALSE(reader.isScalar("c"));
+  EXPECT_FALSE(reader.isScalar("missing"));
+}
+
 }  // namespace
 }  // namespace mlm

@@ -63,6 +63,10 @@ bool ConfigReader::has(const std::string& key) const {
   return node_->IsMap() && (*node_)[key].IsDefined() && !(*node_)[key].IsNull();
 }
 
+bool ConfigReader::isScalar(const std::string& key) const {
+  return has(key) && (*node_)[key].IsScalar();
+}
+
 bool ConfigReader::isMap() const { return node_->IsMap(); }
 bool ConfigReader::isSequence() const { return node_->IsSequence(); }
 std::size_t ConfigReader::size() const { return node_->IsSequence() ? node_->size() : 0; }

@@ -261,17 +261,10 @@ SensorSet readSensors(ConfigReader& reader, RobotKind kind) {
   return sensors;
 }
 
-// `route` is a list of waypoints or the string "cmd_vel". ConfigReader has no scalar test, but
-// child() refuses exactly the scalars.
+// `route` is a list of waypoints or the string "cmd_vel".
 void readRoute(ConfigReader& reader, RobotSpec& robot) {
   if (!reader.has("route")) reader.fail("route", "required key is missing");
-  bool is_list = true;
-  try {
-    reader.child("route");
-  } catch (const InputError&) {
-    is_list = false;
-  }
-  if (is_list) {
+  if (!reader.isScalar("route")) {
     robot.route = requiredPoints(reader, "route");
     return;
   }

@@ -37,6 +37,9 @@ class ConfigReader {
 
   const std::string& where() const { return where_; }
   bool has(const std::string& key) const;
+  /// Whether `key` holds a single value (a number, a string, a bool) rather than a list or
+  /// a mapping; false when absent.
+  bool isScalar(const std::string& key) const;
   bool isMap() const;
   bool isSequence() const;
   /// Number of elements of a sequence.
