@@ -1,6 +1,6 @@
 # Warnings as errors on our own targets only; third-party headers come in as SYSTEM includes so
-# their warnings never stop the build. No -march=native: binaries and Eigen alignment must not
-# depend on the machine that built them.
+# their warnings never stop the build. No tuning for the build machine: binaries and Eigen
+# alignment must not depend on the machine that built them.
 function(mlm_target_options target)
   target_compile_features(${target} PUBLIC cxx_std_17)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
