@@ -32,6 +32,12 @@ mlm_add_gtest(noise_test mlm_sim_core)
 mlm_add_gtest(simulator_test mlm_sim_core)
 
 # The ROS node (sim_node) is added below.
-add_executable(sim_node src/sim_node.cpp src/ros_conversions.cpp)
-target_link_libraries(sim_node PRIVATE mlm_sim_core mlm_ros_common)
+add_library(mlm_sim_ros src/ros_conversions.cpp)
+target_include_directories(mlm_sim_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(mlm_sim_ros PUBLIC mlm_sim_core mlm_ros_common)
+mlm_target_options(mlm_sim_ros)
+mlm_add_gtest(sim_ros_conversions_test mlm_sim_ros)
+
+add_executable(sim_node src/sim_node.cpp)
+target_link_libraries(sim_node PRIVATE mlm_sim_ros)
 mlm_target_options(sim_node)

@@ -27,13 +27,24 @@ sensor_msgs::PointCloud2 toPointCloud2(const Scan3d& scan, const std::string& fr
   sensor_msgs::PointCloud2 msg;
   msg.header.stamp = ros::Time(scan.stamp_s);
   msg.header.frame_id = frame_id;
+  // Explicit offsets with a 20-byte point: every float stays 4-byte aligned (packed fields
+  // would make a 19-byte point and misaligned float stores).
+  const auto field = [](const char* name, std::uint32_t offset, std::uint8_t type) {
+    sensor_msgs::PointField f;
+    f.name = name;
+    f.offset = offset;
+    f.datatype = type;
+    f.count = 1;
+    return f;
+  };
+  msg.fields = {field("x", 0, sensor_msgs::PointField::FLOAT32),
+                field("y", 4, sensor_msgs::PointField::FLOAT32),
+                field("z", 8, sensor_msgs::PointField::FLOAT32),
+                field("intensity", 12, sensor_msgs::PointField::FLOAT32),
+                field("ring", 16, sensor_msgs::PointField::UINT16),
+                field("surface", 18, sensor_msgs::PointField::UINT8)};
+  msg.point_step = 20;
   sensor_msgs::PointCloud2Modifier modifier(msg);
-  modifier.setPointCloud2Fields(6, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1,
-                                sensor_msgs::PointField::FLOAT32, "z", 1,
-                                sensor_msgs::PointField::FLOAT32, "intensity", 1,
-                                sensor_msgs::PointField::FLOAT32, "ring", 1,
-                                sensor_msgs::PointField::UINT16, "surface", 1,
-                                sensor_msgs::PointField::UINT8);
   modifier.resize(scan.points_in_lidar.size());
   sensor_msgs::PointCloud2Iterator<float> x(msg, "x");
   sensor_msgs::PointCloud2Iterator<float> intensity(msg, "intensity");
