@@ -34,6 +34,9 @@ TEST(BaseStation, LevelsMatchByHeightAcrossTheStartPose) {
   station.setRobotPose("b", makePose3(Vector3(3, 0, 0.9), 0, 0, M_PI / 2));
   station.updateGrid("b", 0, markedGrid(0, 1.15));
   station.updateGrid("c", 0, markedGrid(0, 0.0));  // no start pose: not merged
+  EXPECT_FALSE(station.robotPose("c").has_value());
+  ASSERT_TRUE(station.robotPose("b").has_value());
+  EXPECT_DOUBLE_EQ(station.robotPose("b")->translation().x(), 3.0);
   const auto merged = station.mergeLevels();
   ASSERT_EQ(merged.size(), 2u);
   EXPECT_DOUBLE_EQ(merged.at(0).height_m, 1.0);

@@ -33,9 +33,10 @@ void BaseStation::setRobotPose(const std::string& robot, const Pose3& T_map_robo
   robots_[robot].T_map_robotmap = T_map_robotmap;
 }
 
-bool BaseStation::hasRobotPose(const std::string& robot) const {
+std::optional<Pose3> BaseStation::robotPose(const std::string& robot) const {
   const auto it = robots_.find(robot);
-  return it != robots_.end() && it->second.T_map_robotmap.has_value();
+  if (it == robots_.end()) return std::nullopt;
+  return it->second.T_map_robotmap;
 }
 
 void BaseStation::updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid) {

@@ -156,7 +156,6 @@ class BaseStationNode {
       return;
     }
     station_->setRobotPose(robot, ros_conversions::fromPoseMsg(msg.pose.pose));
-    T_map_robotmap_[robot] = ros_conversions::fromPoseMsg(msg.pose.pose);
     ROS_INFO("base_station: start pose of %s set", robot.c_str());
   }
 
@@ -224,12 +223,14 @@ class BaseStationNode {
   }
 
   void publishTransforms() {
-    for (const auto& [robot, T_map_robotmap] : T_map_robotmap_) {
+    for (const std::string& robot : station_->robots()) {
+      const std::optional<Pose3> T_map_robotmap = station_->robotPose(robot);
+      if (!T_map_robotmap) continue;
       geometry_msgs::TransformStamped tf;
       tf.header.stamp = last_sim_stamp_;
       tf.header.frame_id = config_.map_frame;
       tf.child_frame_id = robot + "/map";
-      tf.transform = ros_conversions::toTransformMsg(T_map_robotmap);
+      tf.transform = ros_conversions::toTransformMsg(*T_map_robotmap);
       tf_broadcaster_.sendTransform(tf);
     }
   }
@@ -264,7 +265,6 @@ class BaseStationNode {
   std::optional<BaseStation> station_;
   std::chrono::steady_clock::time_point start_;
   std::map<std::string, RobotState> robot_state_;
-  std::map<std::string, Pose3> T_map_robotmap_;
   ros::Time last_sim_stamp_;
   bool sim_done_ = false;
   ros::WallTime sim_done_wall_;

@@ -46,7 +46,8 @@ class BaseStation {
 
   /// Known start pose: where the robot's own map frame lies in `map`.
   void setRobotPose(const std::string& robot, const Pose3& T_map_robotmap);
-  bool hasRobotPose(const std::string& robot) const;
+  /// T_map_robotmap of a robot; nullopt before its start pose is known.
+  std::optional<Pose3> robotPose(const std::string& robot) const;
   /// A robot's latest grid of one of its levels, in its own map frame.
   void updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid);
   /// A pose estimate of the robot in its own map frame.
