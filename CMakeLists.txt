@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(multilevel_mapping CXX)
+project(multilevel_mapping C CXX)  # C: VTK (through PCL) asks for MPI::MPI_C
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

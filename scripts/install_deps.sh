@@ -18,7 +18,10 @@ PACKAGES=(
   python3-std-msgs python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs
   python3-rosgraph-msgs
   # core libraries
-  libeigen3-dev libyaml-cpp-dev libembree-dev
+  libeigen3-dev libyaml-cpp-dev libembree-dev libnanoflann-dev libcgal-dev libceres-dev
+  nlohmann-json3-dev zlib1g-dev
+  # PCL: the ICP/GICP baselines in bench/ (a large install: about 370 packages)
+  libpcl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3-yaml python3-numpy
