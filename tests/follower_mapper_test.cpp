@@ -68,11 +68,15 @@ TEST(FollowerMapper, MapsTheRoomWallsOnLevelZero) {
   const auto centre = grid.cellAt(Vector2(0.5, 0.5));
   ASSERT_TRUE(centre.has_value());
   EXPECT_EQ(grid.state(*centre), CellState::kFree);
-  EXPECT_NEAR(mapper.pose().translation().x(), 0.95, 1e-9);
+  EXPECT_NEAR(mapper.pose().translation().x(), 0.95, 1e-3);  // scan matching: sub-mm
 }
 
 TEST(FollowerMapper, ClimbsARampIntoANewLevelAndComesBack) {
-  FollowerMapper mapper(testConfig());
+  // The scans here always show the room from its centre, whatever the odometry says: this test
+  // is about the level logic of the prediction, so the scan match is off.
+  FollowerMapperConfig config = testConfig();
+  config.scan_matching = false;
+  FollowerMapper mapper(config);
   const double pitch_up = -10.0 * M_PI / 180.0;  // REP 103: nose up is negative pitch
   const double slope_length = 1.0 / std::sin(10.0 * M_PI / 180.0);
   double odom_x = 0.0;

@@ -18,6 +18,33 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   reader.get("level_tolerance_m", config.level_tolerance_m);
   reader.get("max_hit_range_m", config.max_hit_range_m);
   reader.get("no_return_clear_range_m", config.no_return_clear_range_m);
+  reader.get("scan_matching", config.scan_matching);
+  reader.get("merge_distance_m", config.merge_distance_m);
+  reader.get("map_voxel_m", config.map_voxel_m);
+  reader.get("min_map_points", config.min_map_points);
+  reader.get("max_fused_observations", config.max_fused_observations);
+  reader.get("max_ramp_attitude_change_deg", config.max_ramp_attitude_change_deg);
+  if (reader.has("scan_points")) {
+    ConfigReader section = reader.child("scan_points");
+    loadScanPointsConfig(section, config.scan_points);
+  }
+  if (reader.has("matcher")) {
+    ConfigReader section = reader.child("matcher");
+    loadScanMatcherConfig(section, config.matcher);
+  }
+  if (reader.has("odometry_noise")) {
+    ConfigReader section = reader.child("odometry_noise");
+    OdometryNoiseModel& model = config.odometry_noise;
+    section.get("translation_ratio", model.translation_ratio);
+    section.get("rotation_ratio", model.rotation_ratio);
+    section.get("rotation_per_m", model.rotation_per_m);
+    section.get("min_translation_m", model.min_translation_m);
+    section.get("min_rotation_rad", model.min_rotation_rad);
+    section.rejectUnknownKeys();
+    if (!(model.min_translation_m > 0.0) || !(model.min_rotation_rad > 0.0)) {
+      section.fail("min_translation_m", "the floors of the std-devs must be positive");
+    }
+  }
   if (reader.has("log_odds")) {
     ConfigReader log_odds = reader.child("log_odds");
     log_odds.get("hit", config.log_odds.hit);
@@ -30,27 +57,120 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   if (!(config.resolution_m > 0.0)) reader.fail("resolution_m", "must be positive");
   if (config.max_tilt_deg <= 0.0) reader.fail("max_tilt_deg", "must be positive");
   if (config.level_tolerance_m <= 0.0) reader.fail("level_tolerance_m", "must be positive");
+  if (!(config.merge_distance_m > 0.0)) reader.fail("merge_distance_m", "must be positive");
+  if (!(config.map_voxel_m >= config.matcher.coarse_correspondence_m / 4.0)) {
+    reader.fail("map_voxel_m", "must be at least a quarter of matcher/coarse_correspondence_m "
+                               "(smaller buckets make each neighbour search slow)");
+  }
   if (config.log_odds.hit <= 0.0f || config.log_odds.miss >= 0.0f) {
     reader.fail("log_odds", "hit must be positive and miss negative");
   }
 }
 
+Eigen::Matrix3d odometryInformation(const Pose2& increment, const OdometryNoiseModel& model) {
+  const double distance = increment.translation().norm();
+  const double turn = std::abs(yawOf(increment));
+  const double sigma_xy = std::max(model.min_translation_m, model.translation_ratio * distance);
+  const double sigma_yaw = std::max(model.min_rotation_rad,
+                                    model.rotation_ratio * turn + model.rotation_per_m * distance);
+  return Eigen::Vector3d(1.0 / (sigma_xy * sigma_xy), 1.0 / (sigma_xy * sigma_xy),
+                         1.0 / (sigma_yaw * sigma_yaw))
+      .asDiagonal();
+}
+
 FollowerMapper::FollowerMapper(FollowerMapperConfig config) : config_(std::move(config)) {
   grids_.emplace(0, OccupancyGrid(config_.resolution_m, 0, 0, Pose2::Identity(), 0, 0.0));
+  point_maps_.emplace(0, PointMap2d(config_.map_voxel_m));
+  ramp_map_ = PointMap2d(config_.map_voxel_m);
 }
 
 ScanResult FollowerMapper::processScan(const SyncedScan& input) {
-  // 1. Dead reckoning on the slope-corrected odometry.
-  integrateOdometry(input);
+  // 1. Predict with the slope-corrected odometry; its uncertainty grows until a match.
+  const Pose2 increment = integrateOdometry(input);
+  unmatched_covariance_ += odometryInformation(increment, config_.odometry_noise).inverse();
   // 2. Level gating: no mapping while tilted, a new or known level once flat again.
+  const Attitude previous_attitude = previous_attitude_;
+  previous_attitude_ = input.attitude;
   const LevelStep step = updateLevel(input.attitude);
-  // 3. Integrate the scan into the current level's grid.
-  const bool insert = step == LevelStep::kMapping || step == LevelStep::kEnteredNewLevel;
-  if (insert) insertScan(input.scan);
-  return {T_map_base_, level_, insert, step == LevelStep::kEnteredNewLevel};
+  ScanResult result;
+  result.level = level_;
+  result.inserted = false;
+  result.new_level = step == LevelStep::kEnteredNewLevel;
+  if (step == LevelStep::kTilted) {
+    // On a constant slope the scan plane slides along itself: scans of one ramp agree with
+    // each other, so they are matched against a map of that ramp alone.
+    if (onSteadySlope(input.attitude, previous_attitude)) {
+      registerScan(input, ramp_map_, result);
+    } else {
+      ramp_map_ = PointMap2d(config_.map_voxel_m);
+    }
+  } else {
+    ramp_map_ = PointMap2d(config_.map_voxel_m);
+  }
+  if (step == LevelStep::kMapping || step == LevelStep::kEnteredNewLevel) {
+    // 3. Correct with the scan match and 4. merge the new points into M^i; 5. update OM_B.
+    registerScan(input, point_maps_.at(level_), result);
+    insertScan(input.scan);
+    result.inserted = true;
+  }
+  result.T_map_base = T_map_base_;
+  return result;
 }
 
-void FollowerMapper::integrateOdometry(const SyncedScan& input) {
+bool FollowerMapper::onSteadySlope(const Attitude& attitude, const Attitude& previous) const {
+  const double change = std::max(std::abs(attitude.roll_rad - previous.roll_rad),
+                                 std::abs(attitude.pitch_rad - previous.pitch_rad));
+  return change <= config_.max_ramp_attitude_change_deg * kDegToRad;
+}
+
+void FollowerMapper::registerScan(const SyncedScan& input, PointMap2d& map,
+                                  ScanResult& result) {
+  ScanPointsConfig all_returns = config_.scan_points;
+  all_returns.voxel_size_m = 0.0;
+  const std::vector<ScanPoint> points =
+      scanToPoints(input.scan, config_.T_base_lidar, input.attitude, all_returns);
+  if (config_.scan_matching && map.size() >= static_cast<std::size_t>(config_.min_map_points)) {
+    const std::vector<ScanPoint> sparse =
+        config_.scan_points.voxel_size_m > 0.0
+            ? voxelSubsample(points, config_.scan_points.voxel_size_m) : points;
+    result.match = matchScan(sparse, map, toPose2(T_map_base_), unmatched_covariance_.inverse(),
+                             config_.matcher);
+    if (result.match.ok()) {
+      result.matched = true;
+      unmatched_covariance_.setZero();
+      position_.head<2>() = result.match.T_map_base.translation();
+      yaw_rad_ = yawOf(result.match.T_map_base);
+      T_map_base_ = makePose3(position_, input.attitude.roll_rad, input.attitude.pitch_rad,
+                              yaw_rad_);
+    }
+  }
+  // Only a pose the scan pinned down in every direction may refine the points already there.
+  const bool refine = result.matched && !result.match.degenerate;
+  result.points_added = mergeIntoMap(points, map, refine);
+}
+
+std::size_t FollowerMapper::mergeIntoMap(const std::vector<ScanPoint>& points_in_base,
+                                         PointMap2d& map, bool refine) const {
+  // The paper's Eq. 5: only returns with no map point inside the threshold circle d_th are
+  // added, so M^i stays sparse and free of duplicates.
+  const Pose2 T_map_base = toPose2(T_map_base_);
+  std::size_t added = 0;
+  for (const ScanPoint& point : points_in_base) {
+    const MapPoint observation{T_map_base * point.position, T_map_base.linear() * point.normal};
+    const auto neighbour = map.nearest(observation.position, config_.merge_distance_m);
+    if (neighbour) {
+      if (refine && config_.max_fused_observations > 0) {
+        map.fuse(neighbour->index, observation, config_.max_fused_observations);
+      }
+      continue;
+    }
+    map.add(observation);
+    ++added;
+  }
+  return added;
+}
+
+Pose2 FollowerMapper::integrateOdometry(const SyncedScan& input) {
   if (!initialized_) {
     initialized_ = true;
     T_odom_base_prev_ = input.T_odom_base;
@@ -66,6 +186,9 @@ void FollowerMapper::integrateOdometry(const SyncedScan& input) {
   position_.z() += -std::sin(pitch) * step_in_base.x();
   yaw_rad_ = wrapAngle(yaw_rad_ + yawOf(increment));
   T_map_base_ = makePose3(position_, input.attitude.roll_rad, pitch, yaw_rad_);
+  Pose2 horizontal_increment = increment;
+  horizontal_increment.translation() = step_in_base * std::cos(pitch);
+  return horizontal_increment;
 }
 
 FollowerMapper::LevelStep FollowerMapper::updateLevel(const Attitude& attitude) {
@@ -97,6 +220,7 @@ FollowerMapper::LevelStep FollowerMapper::updateLevel(const Attitude& attitude) 
   }
   level_ = grids_.rbegin()->first + 1;
   grids_.emplace(level_, OccupancyGrid(config_.resolution_m, 0, 0, Pose2::Identity(), level_, z));
+  point_maps_.emplace(level_, PointMap2d(config_.map_voxel_m));
   return LevelStep::kEnteredNewLevel;
 }
 

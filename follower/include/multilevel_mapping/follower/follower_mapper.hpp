@@ -1,14 +1,26 @@
-// The follower's mapping core: dead reckoning from wheel odometry and IMU attitude, level gating
-// on ramps, and one log-odds occupancy grid per level. ROS-free.
+// The follower's mapping core (the paper's Algorithm 1): odometry and IMU attitude predict, level
+// gating on ramps, extended ICP against the level's point map corrects, the scan's new points are
+// merged into that map, and one log-odds occupancy grid per level (OM_B) is built. ROS-free.
 #pragma once
 
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
+#include "multilevel_mapping/follower/point_map.hpp"
+#include "multilevel_mapping/follower/scan_matcher.hpp"
 #include "multilevel_mapping/follower/scan_sync.hpp"
 
 #include <map>
 
 namespace mlm::follower {
+
+/// Standard deviations of one odometry increment, the prior of the scan match.
+struct OdometryNoiseModel {
+  double translation_ratio = 0.05;   ///< [m per m travelled]
+  double rotation_ratio = 0.05;      ///< [rad per rad turned]
+  double rotation_per_m = 0.015;     ///< [rad per m travelled]
+  double min_translation_m = 0.002;  ///< floor of the translation std-dev [m]
+  double min_rotation_rad = 0.001;   ///< floor of the rotation std-dev [rad]
+};
 
 struct FollowerMapperConfig {
   double resolution_m = 0.05;          ///< grid cell size
@@ -17,11 +29,25 @@ struct FollowerMapperConfig {
   double level_tolerance_m = 0.3;      ///< a floor within this height of a known one is that one
   double max_hit_range_m = 20.0;       ///< returns beyond this only clear space up to it
   double no_return_clear_range_m = 5.0;  ///< free space along beams without return (0: none)
+  bool scan_matching = true;           ///< false: dead reckoning only (the baseline)
+  double merge_distance_m = 0.05;      ///< d_th: a return with no map point this close is added
+  double map_voxel_m = 0.25;           ///< bucket size of the point map's neighbour search
+  /// Returns within d_th of a map point refine it as a running mean over this many (0: the
+  /// paper's rule, the first return stays as it was).
+  unsigned max_fused_observations = 20;
+  int min_map_points = 50;             ///< a level's map smaller than this is not matched against
+  /// On a ramp, scans are matched against the ramp's own map while roll and pitch change by at
+  /// most this between scans (a steady slope); at the foot and the top they are not.
+  double max_ramp_attitude_change_deg = 0.5;
+  ScanPointsConfig scan_points;        ///< returns -> points with normals
+  ScanMatcherConfig matcher;           ///< extended ICP
+  OdometryNoiseModel odometry_noise;   ///< prior of the match
   LogOddsModel log_odds;               ///< inverse sensor model
   Pose3 T_base_lidar = Pose3::Identity();  ///< LiDAR mount, set by the node from tf
 };
 
-/// Reads the keys of FollowerMapperConfig (section `log_odds` for the sensor model).
+/// Reads the keys of FollowerMapperConfig (sections `scan_points`, `matcher`, `odometry_noise`
+/// and `log_odds`).
 void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config);
 
 /// What one scan did.
@@ -30,11 +56,19 @@ struct ScanResult {
   LevelId level;          ///< the level the robot is on (the last one while on a ramp)
   bool inserted;          ///< false while tilted on a ramp or settling after it
   bool new_level;         ///< this scan opened a new level
+  bool matched = false;   ///< the scan was registered to the level's map
+  MatchResult match;      ///< the registration, when one was tried
+  std::size_t points_added = 0;  ///< returns merged into the level's point map
 };
 
-/// Builds the per-level grids of one follower. The map frame is the pose at the first scan,
-/// z = 0 on level 0. The estimate integrates the odometry increments, scaled to the horizontal
-/// by the IMU pitch, and integrates height from the distance travelled along the slope.
+/// Information matrix over (x, y, yaw), in the frame of the increment's start, of an odometry
+/// increment under `model`.
+Eigen::Matrix3d odometryInformation(const Pose2& increment, const OdometryNoiseModel& model);
+
+/// Builds the per-level point maps and grids of one follower. The map frame is the pose at the
+/// first scan, z = 0 on level 0. The prediction integrates the odometry increments, scaled to the
+/// horizontal by the IMU pitch, and height from the distance travelled along the slope; on a
+/// level floor the scan match against that level's map corrects x, y and yaw.
 class FollowerMapper {
  public:
   explicit FollowerMapper(FollowerMapperConfig config);
@@ -45,10 +79,15 @@ class FollowerMapper {
   const Pose3& pose() const { return T_map_base_; }
   LevelId level() const { return level_; }
   const std::map<LevelId, OccupancyGrid>& grids() const { return grids_; }
+  const std::map<LevelId, PointMap2d>& pointMaps() const { return point_maps_; }
   const FollowerMapperConfig& config() const { return config_; }
 
  private:
-  void integrateOdometry(const SyncedScan& input);
+  Pose2 integrateOdometry(const SyncedScan& input);
+  bool onSteadySlope(const Attitude& attitude, const Attitude& previous) const;
+  void registerScan(const SyncedScan& input, PointMap2d& map, ScanResult& result);
+  std::size_t mergeIntoMap(const std::vector<ScanPoint>& points_in_base, PointMap2d& map,
+                           bool refine) const;
   enum class LevelStep { kTilted, kSettling, kMapping, kEnteredNewLevel };
   LevelStep updateLevel(const Attitude& attitude);
   void insertScan(const Scan& scan);
@@ -62,6 +101,12 @@ class FollowerMapper {
   LevelId level_ = 0;
   int level_scans_ = 0;  // consecutive untilted scans
   std::map<LevelId, OccupancyGrid> grids_;
+  std::map<LevelId, PointMap2d> point_maps_;
+  PointMap2d ramp_map_;  // of the slope the robot is on; emptied when it leaves it
+  Attitude previous_attitude_;
+  // Covariance of (x, y, yaw) gathered by the odometry since the last successful match: a pose
+  // dead-reckoned over a ramp is trusted less than one matched a scan ago.
+  Eigen::Matrix3d unmatched_covariance_ = Eigen::Matrix3d::Zero();
 };
 
 }  // namespace mlm::follower
