@@ -2,3 +2,9 @@
 add_executable(mlm_evaluate_maps evaluate_maps.cpp)
 target_link_libraries(mlm_evaluate_maps PRIVATE mlm_sim_core mlm_common yaml-cpp)
 mlm_target_options(mlm_evaluate_maps)
+
+add_executable(mlm_follower_offline follower_offline.cpp)
+target_link_libraries(mlm_follower_offline PRIVATE mlm_sim_core mlm_follower_core yaml-cpp)
+target_compile_definitions(mlm_follower_offline PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+mlm_target_options(mlm_follower_offline)
+include(cmake/log_replay.cmake)
