@@ -1,7 +1,7 @@
 // follower_node: the follower's mapping core on ROS topics. Subscribes to its 2D scans, wheel
 // odometry and IMU, publishes its pose estimate, tf <robot>/map -> <robot>/odom, one
-// LevelGrid per level, its processing times, and a frame_done acknowledgement per scan for the
-// simulator's lockstep mode.
+// LevelGrid and one point map (M^i) per level, its processing times, and a frame_done
+// acknowledgement per scan for the simulator's lockstep mode.
 #include "multilevel_mapping/follower/node_config.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
@@ -15,11 +15,14 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/LaserScan.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_msgs/Header.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
 #include <chrono>
+#include <cmath>
 #include <optional>
 
 namespace mlm::follower {
@@ -30,6 +33,7 @@ constexpr char kImu[] = "imu";
 constexpr char kSimStatus[] = "/sim/status";
 constexpr char kPose[] = "pose";
 constexpr char kLevelGrid[] = "level_grid";
+constexpr char kPointMap[] = "point_map";
 constexpr char kTiming[] = "timing";
 constexpr char kFrameDone[] = "frame_done";
 }  // namespace topics
@@ -42,6 +46,7 @@ class FollowerNode {
     mapper_.emplace(config_.mapper);
     pose_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(topics::kPose, 100);
     grid_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kLevelGrid, 10, true);
+    point_map_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(topics::kPointMap, 10, true);
     timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
     done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     // Deep queues: a mapper would rather lag than lose scans (a bag replayed fast, a busy CPU).
@@ -64,6 +69,19 @@ class FollowerNode {
       acknowledge(msg->header.stamp);  // consumed, if unused: lockstep goes on
       return;
     }
+    // A scan with fewer ranges than its angles announce has lost beams somewhere: no bearing
+    // can be trusted. One beam either way is the usual disagreement between drivers about
+    // whether angle_max is the last beam's angle or the end of the sweep.
+    const double announced = std::round((msg->angle_max - msg->angle_min) / msg->angle_increment) + 1.0;
+    if (!(msg->angle_increment != 0.0f) || !std::isfinite(announced) ||
+        std::abs(static_cast<double>(msg->ranges.size()) - announced) > 1.0) {
+      ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s has %zu ranges, but its angles announce %.0f: "
+                        "skipped (check the driver's angle_min/angle_max/angle_increment)",
+                        config_.robot_id.c_str(), msg->header.stamp.toSec(), msg->ranges.size(),
+                        announced);
+      acknowledge(msg->header.stamp);
+      return;
+    }
     Scan scan;
     scan.stamp_s = msg->header.stamp.toSec();
     scan.angle_min_rad = msg->angle_min;
@@ -76,6 +94,12 @@ class FollowerNode {
                         config_.robot_id.c_str(), msg->header.stamp.toSec());
     }
     processReady();
+    if (sync_.droppedScans() > reported_dropped_) {
+      reported_dropped_ = sync_.droppedScans();
+      ROS_WARN_THROTTLE(5.0, "[%s] %zu scans dropped so far: no odometry or IMU sample came "
+                        "around their stamps (is %s/imu publishing?)",
+                        config_.robot_id.c_str(), reported_dropped_, nh_.getNamespace().c_str());
+    }
   }
 
   void onOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
@@ -189,6 +213,10 @@ class FollowerNode {
                                                      grid.levelHeight());
       grid_pub_.publish(msg);
     }
+    for (const auto& [level, points] : mapper_->pointMaps()) {
+      if (points.empty()) continue;
+      point_map_pub_.publish(pointMapMessage(level, points));
+    }
     if (!timings_ms_.empty()) {
       multilevel_mapping::Timing timing;
       timing.header.stamp = last_stamp_;
@@ -198,6 +226,30 @@ class FollowerNode {
       timing_pub_.publish(timing);
       timings_ms_.clear();
     }
+  }
+
+  /// M^i of one level as x y z (z: the level's height) and `level`, in the follower's map frame.
+  sensor_msgs::PointCloud2 pointMapMessage(LevelId level, const PointMap2d& points) const {
+    sensor_msgs::PointCloud2 cloud;
+    cloud.header.stamp = last_stamp_;
+    cloud.header.frame_id = config_.map_frame;
+    sensor_msgs::PointCloud2Modifier modifier(cloud);
+    modifier.setPointCloud2Fields(4, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1,
+                                  sensor_msgs::PointField::FLOAT32, "z", 1,
+                                  sensor_msgs::PointField::FLOAT32, "level", 1,
+                                  sensor_msgs::PointField::INT32);
+    modifier.resize(points.size());
+    const auto height = static_cast<float>(mapper_->grids().at(level).levelHeight());
+    sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z");
+    sensor_msgs::PointCloud2Iterator<std::int32_t> level_it(cloud, "level");
+    for (const MapPoint& point : points.points()) {
+      *x = static_cast<float>(point.position.x());
+      *y = static_cast<float>(point.position.y());
+      *z = height;
+      *level_it = level;
+      ++x, ++y, ++z, ++level_it;
+    }
+    return cloud;
   }
 
   ros::NodeHandle nh_;
@@ -213,7 +265,8 @@ class FollowerNode {
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
-  ros::Publisher pose_pub_, grid_pub_, timing_pub_, done_pub_;
+  std::size_t reported_dropped_ = 0;
+  ros::Publisher pose_pub_, grid_pub_, point_map_pub_, timing_pub_, done_pub_;
   ros::Subscriber scan_sub_, odom_sub_, imu_sub_, status_sub_;
 };
 
