@@ -92,5 +92,17 @@ TEST(ScanSynchronizer, ScanWaitingTooLongIsDropped) {
   EXPECT_EQ(sync.popReady().size(), 1u);  // now both bracket 0.1 s
 }
 
+TEST(ScanSynchronizer, WithoutAnyImuScansAreDroppedAndCountedNotQueued) {
+  ScanSynchronizer sync(0.5);
+  for (int i = 0; i < 20; ++i) {
+    sync.addOdometry(0.1 * i, Pose2::Identity());
+    sync.addScan(scanAt(0.1 * i));
+    EXPECT_TRUE(sync.popReady().empty());
+  }
+  EXPECT_GE(sync.droppedScans(), 14u);  // all but those within max_wait of the newest scan
+  EXPECT_EQ(sync.droppedWithoutAttitude(), sync.droppedScans());
+  EXPECT_EQ(sync.droppedWithoutOdometry(), 0u);
+}
+
 }  // namespace
 }  // namespace mlm::follower

@@ -77,13 +77,18 @@ std::vector<SyncedScan> ScanSynchronizer::popReady() {
     }
     // Unmatchable: the streams have moved on past the scan without a sample before it, or the
     // scan has waited too long for samples after it.
-    const double newest = std::min(odometry_.empty() ? t : odometry_.back().stamp_s,
-                                   attitude_.empty() ? t : attitude_.back().stamp_s);
+    // A stream that never delivered (no IMU at all) is measured against the newest scan, so
+    // that its scans are dropped and counted instead of queueing without end.
+    const double latest_scan = scans_.back().stamp_s;
+    const double newest = std::min(odometry_.empty() ? latest_scan : odometry_.back().stamp_s,
+                                   attitude_.empty() ? latest_scan : attitude_.back().stamp_s);
     const bool passed = (!odom && !odometry_.empty() && odometry_.front().stamp_s > t) ||
                         (!attitude && !attitude_.empty() && attitude_.front().stamp_s > t);
     if (passed || newest - t > max_wait_s_) {
       scans_.pop_front();
       ++dropped_scans_;
+      dropped_without_odometry_ += !odom;
+      dropped_without_attitude_ += !attitude;
       continue;
     }
     break;

@@ -51,6 +51,9 @@ class ScanSynchronizer {
   std::vector<SyncedScan> popReady();
   /// Scans dropped because no odometry or IMU sample came around their stamp.
   std::size_t droppedScans() const { return dropped_scans_; }
+  /// Of those, the ones that found no odometry, and no IMU attitude, around their stamp.
+  std::size_t droppedWithoutOdometry() const { return dropped_without_odometry_; }
+  std::size_t droppedWithoutAttitude() const { return dropped_without_attitude_; }
 
  private:
   struct OdomSample {
@@ -70,6 +73,8 @@ class ScanSynchronizer {
   std::deque<AttitudeSample> attitude_;
   std::deque<Scan> scans_;
   std::size_t dropped_scans_ = 0;
+  std::size_t dropped_without_odometry_ = 0;
+  std::size_t dropped_without_attitude_ = 0;
 };
 
 }  // namespace mlm::follower
