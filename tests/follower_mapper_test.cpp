@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+
 namespace mlm::follower {
 namespace {
 
@@ -108,6 +110,7 @@ TEST(FollowerMapper, ClimbsARampIntoANewLevelAndComesBack) {
 TEST(FollowerMapper, IgnoresInvalidRangesAndClearsNoReturnBeams) {
   FollowerMapperConfig config = testConfig();
   config.level_settle_scans = 1;
+  config.filter_scans = false;  // the one return would be an isolated point to the filter
   FollowerMapper mapper(config);
   SyncedScan input;
   input.scan.angle_min_rad = 0.0;
@@ -115,17 +118,69 @@ TEST(FollowerMapper, IgnoresInvalidRangesAndClearsNoReturnBeams) {
   input.scan.range_min_m = 0.1;
   input.scan.range_max_m = 30.0;
   const float inf = std::numeric_limits<float>::infinity();
-  input.scan.ranges_m = {std::numeric_limits<float>::quiet_NaN(), -inf, inf, 0.05f};
+  // One return (2 m along +x, the fifth beam) beside NaN, too close (-inf and 0.05 m) and none.
+  input.scan.ranges_m = {std::numeric_limits<float>::quiet_NaN(), -inf, inf, 0.05f, 2.0f};
   const ScanResult result = mapper.processScan(input);
   EXPECT_TRUE(result.inserted);
   const OccupancyGrid& grid = mapper.grids().at(0);
   int occupied = 0;
   for (float l : grid.cells()) occupied += l > 0.0f;
-  EXPECT_EQ(occupied, 0);
+  EXPECT_EQ(occupied, 1);
   // The +inf beam (pointing along -x) cleared space up to no_return_clear_range_m.
   const auto cleared = grid.cellAt(Vector2(-4.0, 0.01));
   ASSERT_TRUE(cleared.has_value());
   EXPECT_LT(grid.logOdds(*cleared), 0.0f);
+}
+
+TEST(FollowerMapper, ScanMatchingCorrectsDriftingOdometry) {
+  FollowerMapper mapper(testConfig());
+  // The odometry over-reads distance by 5 % and turns 0.02 rad per metre that the robot does not.
+  for (int i = 0; i <= 40; ++i) {
+    const double x = -1.5 + 0.075 * i;
+    const Pose2 odometry = makePose2(1.05 * (x + 1.5), 0.0, 0.02 * (x + 1.5));
+    const ScanResult result = mapper.processScan(
+        roomScan(0.1 * i, odometry, Attitude{}, Vector2(x, 0.3), 0.0));
+    if (i > 0) {
+      EXPECT_TRUE(result.matched) << i;
+    }
+  }
+  // The map frame is the first scan's pose, (-1.5, 0.3): the robot drove 3 m along its x.
+  EXPECT_NEAR(mapper.pose().translation().x(), 3.0, 0.01);
+  EXPECT_NEAR(mapper.pose().translation().y(), 0.0, 0.01);
+  EXPECT_NEAR(yawOf(toPose2(mapper.pose())), 0.0, 0.003);
+}
+
+TEST(FollowerMapper, BadScansNeitherMoveTheEstimateNorCorruptTheMap) {
+  FollowerMapper mapper(testConfig());
+  for (int i = 0; i < 5; ++i) {
+    mapper.processScan(roomScan(0.1 * i, makePose2(0.02 * i, 0, 0), Attitude{},
+                                Vector2(0.02 * i, 0), 0.0));
+  }
+  const std::size_t map_points = mapper.pointMaps().at(0).size();
+  const auto occupied = [&] {
+    int count = 0;
+    for (float l : mapper.grids().at(0).cells()) count += l > 0.5f;
+    return count;
+  };
+  const int occupied_before = occupied();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  double t = 1.0;
+  std::optional<Pose3> held;
+  for (const std::vector<float>& ranges :
+       {std::vector<float>(360, nan), std::vector<float>(360, inf), std::vector<float>(360, -inf),
+        std::vector<float>{1.0f, 2.0f, 3.0f}, std::vector<float>{}}) {
+    SyncedScan bad = roomScan(t += 0.1, makePose2(0.1, 0, 0), Attitude{}, Vector2(0.1, 0), 0.0);
+    bad.scan.ranges_m = ranges;
+    const ScanResult result = mapper.processScan(bad);
+    EXPECT_FALSE(result.matched);
+    EXPECT_FALSE(result.inserted && ranges.size() != 3u);  // no return at all: not mapped
+    if (!held) held = result.T_map_base;  // the odometry step to 0.1 m, then no motion
+    EXPECT_TRUE(result.T_map_base.isApprox(*held, 1e-12));
+    EXPECT_NEAR(result.T_map_base.translation().x(), 0.1, 0.002);
+  }
+  EXPECT_LE(mapper.pointMaps().at(0).size(), map_points + 3);  // at most the 3-beam scan
+  EXPECT_EQ(occupied(), occupied_before);  // a blinded scanner (all +inf) clears no wall
 }
 
 TEST(FollowerMapper, ConfigRejectsUnknownKeysAndBadValues) {

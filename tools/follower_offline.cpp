@@ -12,6 +12,7 @@
 #include "multilevel_mapping/sim/simulator.hpp"
 
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -81,15 +82,26 @@ int run(const Options& options) {
   std::ofstream csv;
   if (!options.csv.empty()) {
     csv.open(options.csv);
-    csv << "stamp_s,level,true_level,dx_m,dy_m,dz_m,matched,degenerate,min_constraints,"
-           "correspondences,iterations,rms_m,points_added,time_ms\n";
+    csv << "stamp_s,level,true_level,dx_m,dy_m,dz_m,dyaw_rad,matched,degenerate,min_constraints,"
+           "correspondences,iterations,rms_m,points_added,time_ms,inserted,roll_rad,pitch_rad\n";
   }
   std::optional<mlm::Pose3> T_world_map;
   mlm::Trajectory estimate, truth;
   std::vector<double> times_ms;
   std::map<mlm::LevelId, LevelError> per_level;
   std::size_t matched = 0, degenerate = 0, mapped = 0;
-  while (!simulator.done()) {
+  // A robot driven by cmd_vel gets no commands here and stands still: such a world ends at its
+  // max_sim_time_s.
+  const bool command_driven = std::any_of(world.robots.begin(), world.robots.end(),
+                                          [](const auto& spec) { return spec.command_driven; });
+  if (command_driven && !(world.max_sim_time_s > 0.0)) {
+    return usage("a robot drives by cmd_vel and the world sets no max_sim_time_s");
+  }
+  const auto finished = [&] {
+    if (world.max_sim_time_s > 0.0 && simulator.timeS() >= world.max_sim_time_s) return true;
+    return !command_driven && simulator.done();
+  };
+  while (!finished()) {
     for (const mlm::sim::RobotFrame& frame : simulator.step()) {
       if (frame.robot != options.robot || !frame.scan) continue;
       if (!T_world_map) {
@@ -126,11 +138,14 @@ int run(const Options& options) {
       degenerate += result.matched && result.match.degenerate;
       if (csv) {
         csv << frame.stamp_s << ',' << result.level << ',' << frame.true_level << ','
-            << error.x() << ',' << error.y() << ',' << error.z() << ',' << result.matched << ','
+            << error.x() << ',' << error.y() << ',' << error.z() << ','
+            << mlm::wrapAngle(mlm::yawOf(mlm::toPose2(T_world_base)) -
+                              mlm::yawOf(mlm::toPose2(frame.T_world_base)))
+            << ',' << result.matched << ','
             << result.match.degenerate << ',' << result.match.min_constraints << ','
             << result.match.correspondences << ',' << result.match.iterations << ','
             << result.match.rms_m << ',' << result.points_added << ',' << times_ms.back()
-            << '\n';
+            << ',' << result.inserted << ',' << rpy.x() << ',' << rpy.y() << '\n';
       }
     }
   }

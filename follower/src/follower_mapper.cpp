@@ -1,5 +1,6 @@
 #include "multilevel_mapping/follower/follower_mapper.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -23,7 +24,15 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   reader.get("map_voxel_m", config.map_voxel_m);
   reader.get("min_map_points", config.min_map_points);
   reader.get("max_fused_observations", config.max_fused_observations);
+  reader.get("filter_scans", config.filter_scans);
+  if (reader.has("scan_filter")) {
+    ConfigReader section = reader.child("scan_filter");
+    loadScanFilterConfig(section, config.scan_filter);
+  }
   reader.get("max_ramp_attitude_change_deg", config.max_ramp_attitude_change_deg);
+  reader.get("bridge_ramp_ends", config.bridge_ramp_ends);
+  reader.get("bridge_max_tilt_difference_deg", config.bridge_max_tilt_difference_deg);
+  reader.get("max_match_rms_m", config.max_match_rms_m);
   if (reader.has("scan_points")) {
     ConfigReader section = reader.child("scan_points");
     loadScanPointsConfig(section, config.scan_points);
@@ -78,7 +87,10 @@ Eigen::Matrix3d odometryInformation(const Pose2& increment, const OdometryNoiseM
       .asDiagonal();
 }
 
-FollowerMapper::FollowerMapper(FollowerMapperConfig config) : config_(std::move(config)) {
+FollowerMapper::FollowerMapper(FollowerMapperConfig config)
+    : config_(std::move(config)), level_scans_(config_.level_settle_scans) {
+  // The first scan defines the map frame, so level 0 is mapped from it on, without settling:
+  // a map anchored a few dead-reckoned scans later would be rotated by their heading error.
   grids_.emplace(0, OccupancyGrid(config_.resolution_m, 0, 0, Pose2::Identity(), 0, 0.0));
   point_maps_.emplace(0, PointMap2d(config_.map_voxel_m));
   ramp_map_ = PointMap2d(config_.map_voxel_m);
@@ -96,21 +108,59 @@ ScanResult FollowerMapper::processScan(const SyncedScan& input) {
   result.level = level_;
   result.inserted = false;
   result.new_level = step == LevelStep::kEnteredNewLevel;
-  if (step == LevelStep::kTilted) {
+  // A scan without a single return in range is a blinded or failed scanner, not open space:
+  // it would clear every wall within no_return_clear_range_m.
+  const bool any_return = std::any_of(input.scan.ranges_m.begin(), input.scan.ranges_m.end(),
+                                      [&](float range) {
+                                        return std::isfinite(range) &&
+                                               range >= input.scan.range_min_m &&
+                                               range <= input.scan.range_max_m;
+                                      });
+  if (!any_return) {
+    result.no_returns = true;
+    result.T_map_base = T_map_base_;
+    return result;
+  }
+  // Spurious returns (isolated, mixed pixels, small clusters) go before matching and mapping.
+  std::vector<std::uint8_t> keep;
+  if (config_.filter_scans) {
+    ScanFilterResult filtered = filterScan(input.scan, config_.scan_filter);
+    result.filtered = filtered.isolated + filtered.cluster + filtered.mixed_pixel + filtered.thinned;
+    keep = std::move(filtered.keep);
+  }
+  PointMap2d& last_map = last_map_is_ramp_ ? ramp_map_ : point_maps_.at(last_level_);
+  if (step == LevelStep::kTilted && onSteadySlope(input.attitude, previous_attitude)) {
     // On a constant slope the scan plane slides along itself: scans of one ramp agree with
     // each other, so they are matched against a map of that ramp alone.
-    if (onSteadySlope(input.attitude, previous_attitude)) {
-      registerScan(input, ramp_map_, result);
-    } else {
+    if (!last_map_is_ramp_) {
       ramp_map_ = PointMap2d(config_.map_voxel_m);
+      ramp_attitude_ = input.attitude;
+    }
+    last_map_is_ramp_ = true;
+    registerScan(input, keep, ramp_map_, true, result);
+  } else if (step == LevelStep::kTilted || step == LevelStep::kSettling) {
+    // At the foot and the top of a ramp the scan plane tilts from scan to scan; walls still
+    // line up with the last map (only floor returns do not), so the pose is held to it there,
+    // without adding to it.
+    // Further from the map's own tilt, the scan plane cuts the floor: no match then.
+    const Attitude& map_attitude = last_map_is_ramp_ ? ramp_attitude_ : Attitude{};
+    const double tilt_difference =
+        std::max(std::abs(input.attitude.roll_rad - map_attitude.roll_rad),
+                 std::abs(input.attitude.pitch_rad - map_attitude.pitch_rad));
+    if (config_.bridge_ramp_ends &&
+        tilt_difference <= config_.bridge_max_tilt_difference_deg * kDegToRad) {
+      registerScan(input, keep, last_map, false, result);
     }
   } else {
-    ramp_map_ = PointMap2d(config_.map_voxel_m);
-  }
-  if (step == LevelStep::kMapping || step == LevelStep::kEnteredNewLevel) {
+    // A new level's map is anchored where the ramp map puts the robot.
+    if (step == LevelStep::kEnteredNewLevel && config_.bridge_ramp_ends && !last_map_is_ramp_) {
+      registerScan(input, keep, last_map, false, result);
+    }
+    last_map_is_ramp_ = false;
+    last_level_ = level_;
     // 3. Correct with the scan match and 4. merge the new points into M^i; 5. update OM_B.
-    registerScan(input, point_maps_.at(level_), result);
-    insertScan(input.scan);
+    registerScan(input, keep, point_maps_.at(level_), true, result);
+    insertScan(input.scan, keep);
     result.inserted = true;
   }
   result.T_map_base = T_map_base_;
@@ -123,19 +173,20 @@ bool FollowerMapper::onSteadySlope(const Attitude& attitude, const Attitude& pre
   return change <= config_.max_ramp_attitude_change_deg * kDegToRad;
 }
 
-void FollowerMapper::registerScan(const SyncedScan& input, PointMap2d& map,
-                                  ScanResult& result) {
+void FollowerMapper::registerScan(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
+                                  PointMap2d& map, bool merge, ScanResult& result) {
   ScanPointsConfig all_returns = config_.scan_points;
   all_returns.voxel_size_m = 0.0;
   const std::vector<ScanPoint> points =
-      scanToPoints(input.scan, config_.T_base_lidar, input.attitude, all_returns);
+      scanToPoints(input.scan, config_.T_base_lidar, input.attitude, all_returns, keep);
   if (config_.scan_matching && map.size() >= static_cast<std::size_t>(config_.min_map_points)) {
     const std::vector<ScanPoint> sparse =
         config_.scan_points.voxel_size_m > 0.0
             ? voxelSubsample(points, config_.scan_points.voxel_size_m) : points;
     result.match = matchScan(sparse, map, toPose2(T_map_base_), unmatched_covariance_.inverse(),
                              config_.matcher);
-    if (result.match.ok()) {
+    // A match that leaves large residuals found no consistent pose: the prediction stands.
+    if (result.match.ok() && result.match.rms_m <= config_.max_match_rms_m) {
       result.matched = true;
       unmatched_covariance_.setZero();
       position_.head<2>() = result.match.T_map_base.translation();
@@ -145,6 +196,7 @@ void FollowerMapper::registerScan(const SyncedScan& input, PointMap2d& map,
     }
   }
   // Only a pose the scan pinned down in every direction may refine the points already there.
+  if (!merge) return;
   const bool refine = result.matched && !result.match.degenerate;
   result.points_added = mergeIntoMap(points, map, refine);
 }
@@ -224,7 +276,7 @@ FollowerMapper::LevelStep FollowerMapper::updateLevel(const Attitude& attitude) 
   return LevelStep::kEnteredNewLevel;
 }
 
-void FollowerMapper::insertScan(const Scan& scan) {
+void FollowerMapper::insertScan(const Scan& scan, const std::vector<std::uint8_t>& keep) {
   OccupancyGrid& grid = grids_.at(level_);
   const Pose2 T_map_lidar = toPose2(T_map_base_ * config_.T_base_lidar);
   const Vector2 sensor = T_map_lidar.translation();
@@ -238,6 +290,7 @@ void FollowerMapper::insertScan(const Scan& scan) {
     const double angle = scan.angle_min_rad + static_cast<double>(i) * scan.angle_increment_rad;
     const Vector2 direction = T_map_lidar.linear() * Vector2(std::cos(angle), std::sin(angle));
     if (std::isnan(range) || range < scan.range_min_m) continue;  // invalid or too close
+    if (!keep.empty() && std::isfinite(range) && !keep[i]) continue;  // filtered out
     if (std::isinf(range)) {
       if (config_.no_return_clear_range_m > 0.0) {
         beams.emplace_back(sensor + config_.no_return_clear_range_m * direction, false);

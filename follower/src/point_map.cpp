@@ -20,7 +20,10 @@ void PointMap2d::add(const MapPoint& point) {
 void PointMap2d::fuse(std::uint32_t index, const MapPoint& observation,
                       std::uint32_t max_observations) {
   MapPoint& point = points_[index];
-  const double weight = 1.0 / static_cast<double>(std::min(point.observations, max_observations) + 1);
+  // A plain mean over the first returns, then the point stays: a moving average would let the
+  // map follow the robot's estimate, and a robot standing still would drift with its map.
+  if (point.observations >= max_observations) return;
+  const double weight = 1.0 / static_cast<double>(point.observations + 1);
   point.position += weight * (observation.position - point.position);
   if (!observation.normal.isZero()) {
     const Vector2 aligned =

@@ -59,7 +59,8 @@ struct Normal3 {
 // Builds the Gauss-Newton system of the scan terms at (translation, yaw).
 Normal3 scanSystem(const std::vector<ScanPoint>& points, const PointMap2d& map,
                    const Vector2& translation, double yaw, double max_distance_m,
-                   double cauchy_scale_m, const ScanMatcherConfig& config) {
+                   double cauchy_scale_m, bool allow_point_to_point,
+                   const ScanMatcherConfig& config) {
   const Eigen::Rotation2Dd rotation(yaw);
   const Eigen::Matrix2d R = rotation.toRotationMatrix();
   const double information = 1.0 / (config.point_sigma_m * config.point_sigma_m);
@@ -72,12 +73,8 @@ Normal3 scanSystem(const std::vector<ScanPoint>& points, const PointMap2d& map,
     if (!neighbour) continue;
     const MapPoint& target = map.points()[neighbour->index];
     const Vector2 d_yaw = rotatedDerivative(rotated);
-    if (config.point_to_line) {
-      // Map points without a normal (grazing or isolated returns) would pair with whatever
-      // return is nearest, and point-to-point pairs along a corridor's walls fake a constraint
-      // along it: they are left out. Surfaces seen from opposite sides (both faces of a thin
-      // wall) do not pair.
-      if (target.normal.isZero()) continue;
+    if (config.point_to_line && !target.normal.isZero()) {
+      // Surfaces seen from opposite sides (both faces of a thin wall) do not pair.
       if (!point.normal.isZero() && (R * point.normal).dot(target.normal) < min_normal_cos) {
         continue;
       }
@@ -87,6 +84,11 @@ Normal3 scanSystem(const std::vector<ScanPoint>& points, const PointMap2d& map,
       system.H += w * J * J.transpose();
       system.b += w * J * residual;
       system.weighted_squared += w * residual * residual;
+    } else if (config.point_to_line && !allow_point_to_point) {
+      // Map points without a normal (grazing or far returns) pair with whatever return is
+      // nearest: point-to-point pairs along a corridor's walls fake a constraint along it.
+      // They only help the coarse stage pull in from far.
+      continue;
     } else {
       const Vector2 residual = in_map - target.position;
       Eigen::Matrix<double, 2, 3> J;
@@ -125,6 +127,7 @@ void loadScanMatcherConfig(ConfigReader& reader, ScanMatcherConfig& config) {
   reader.get("coarse_cauchy_scale_m", config.coarse_cauchy_scale_m);
   reader.get("max_normal_angle_deg", config.max_normal_angle_deg);
   reader.get("point_to_line", config.point_to_line);
+  reader.get("coarse_point_to_point", config.coarse_point_to_point);
   reader.get("min_correspondences", config.min_correspondences);
   reader.get("convergence_step_m", config.convergence_step_m);
   reader.get("convergence_step_rad", config.convergence_step_rad);
@@ -220,11 +223,13 @@ MatchResult matchScan(const std::vector<ScanPoint>& points_in_base, const PointM
   const std::pair<double, double> stages[] = {
       {config.coarse_correspondence_m, config.coarse_cauchy_scale_m},
       {config.fine_correspondence_m, config.cauchy_scale_m}};
+  bool coarse = true;
   for (const auto& [max_distance, kernel_scale] : stages) {
     converged = false;
     for (int iteration = 0; iteration < config.max_iterations && !converged; ++iteration) {
       ++result.iterations;
-      system = scanSystem(points_in_base, map, translation, yaw, max_distance, kernel_scale, config);
+      system = scanSystem(points_in_base, map, translation, yaw, max_distance, kernel_scale,
+                          coarse && config.coarse_point_to_point, config);
       if (system.pairs < static_cast<std::size_t>(config.min_correspondences)) {
         result.status = MatchStatus::kTooFewCorrespondences;
         result.correspondences = system.pairs;
@@ -242,9 +247,10 @@ MatchResult matchScan(const std::vector<ScanPoint>& points_in_base, const PointM
       converged = step.head<2>().norm() < config.convergence_step_m &&
                   std::abs(step.z()) < config.convergence_step_rad;
     }
+    coarse = false;
   }
   system = scanSystem(points_in_base, map, translation, yaw, config.fine_correspondence_m,
-                      config.cauchy_scale_m, config);
+                      config.cauchy_scale_m, false, config);
   result.status = converged ? MatchStatus::kConverged : MatchStatus::kMaxIterations;
   result.correspondences = system.pairs;
   if (system.pairs < static_cast<std::size_t>(config.min_correspondences)) {

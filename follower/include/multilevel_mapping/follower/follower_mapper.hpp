@@ -6,6 +6,7 @@
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
 #include "multilevel_mapping/follower/point_map.hpp"
+#include "multilevel_mapping/follower/scan_filter.hpp"
 #include "multilevel_mapping/follower/scan_matcher.hpp"
 #include "multilevel_mapping/follower/scan_sync.hpp"
 
@@ -32,13 +33,22 @@ struct FollowerMapperConfig {
   bool scan_matching = true;           ///< false: dead reckoning only (the baseline)
   double merge_distance_m = 0.05;      ///< d_th: a return with no map point this close is added
   double map_voxel_m = 0.25;           ///< bucket size of the point map's neighbour search
-  /// Returns within d_th of a map point refine it as a running mean over this many (0: the
-  /// paper's rule, the first return stays as it was).
-  unsigned max_fused_observations = 20;
+  /// Returns within d_th of a map point refine it: the mean of its first this many returns
+  /// (0: the paper's rule, the first return stays as it was).
+  unsigned max_fused_observations = 100;
   int min_map_points = 50;             ///< a level's map smaller than this is not matched against
   /// On a ramp, scans are matched against the ramp's own map while roll and pitch change by at
   /// most this between scans (a steady slope); at the foot and the top they are not.
   double max_ramp_attitude_change_deg = 0.5;
+  /// Between a level and a ramp (and while settling), scans are matched against the map used
+  /// last, without adding to it, instead of dead reckoning.
+  bool bridge_ramp_ends = true;
+  /// ... while roll and pitch differ by at most this from those the map was made at [deg].
+  double bridge_max_tilt_difference_deg = 3.0;
+  /// A match whose residual RMS is above this is not used: the prediction stands [m].
+  double max_match_rms_m = 0.025;
+  bool filter_scans = true;            ///< Delaunay filter before matching and mapping
+  ScanFilterConfig scan_filter;        ///< its thresholds
   ScanPointsConfig scan_points;        ///< returns -> points with normals
   ScanMatcherConfig matcher;           ///< extended ICP
   OdometryNoiseModel odometry_noise;   ///< prior of the match
@@ -46,8 +56,8 @@ struct FollowerMapperConfig {
   Pose3 T_base_lidar = Pose3::Identity();  ///< LiDAR mount, set by the node from tf
 };
 
-/// Reads the keys of FollowerMapperConfig (sections `scan_points`, `matcher`, `odometry_noise`
-/// and `log_odds`).
+/// Reads the keys of FollowerMapperConfig (sections `scan_filter`, `scan_points`, `matcher`,
+/// `odometry_noise` and `log_odds`).
 void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config);
 
 /// What one scan did.
@@ -59,6 +69,8 @@ struct ScanResult {
   bool matched = false;   ///< the scan was registered to the level's map
   MatchResult match;      ///< the registration, when one was tried
   std::size_t points_added = 0;  ///< returns merged into the level's point map
+  std::size_t filtered = 0;      ///< returns the scan filter removed
+  bool no_returns = false;       ///< not one return in range: neither matched nor mapped
 };
 
 /// Information matrix over (x, y, yaw), in the frame of the increment's start, of an odometry
@@ -85,12 +97,13 @@ class FollowerMapper {
  private:
   Pose2 integrateOdometry(const SyncedScan& input);
   bool onSteadySlope(const Attitude& attitude, const Attitude& previous) const;
-  void registerScan(const SyncedScan& input, PointMap2d& map, ScanResult& result);
+  void registerScan(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
+                    PointMap2d& map, bool merge, ScanResult& result);
   std::size_t mergeIntoMap(const std::vector<ScanPoint>& points_in_base, PointMap2d& map,
                            bool refine) const;
   enum class LevelStep { kTilted, kSettling, kMapping, kEnteredNewLevel };
   LevelStep updateLevel(const Attitude& attitude);
-  void insertScan(const Scan& scan);
+  void insertScan(const Scan& scan, const std::vector<std::uint8_t>& keep);
 
   FollowerMapperConfig config_;
   bool initialized_ = false;
@@ -102,7 +115,10 @@ class FollowerMapper {
   int level_scans_ = 0;  // consecutive untilted scans
   std::map<LevelId, OccupancyGrid> grids_;
   std::map<LevelId, PointMap2d> point_maps_;
-  PointMap2d ramp_map_;  // of the slope the robot is on; emptied when it leaves it
+  PointMap2d ramp_map_;  // of the slope the robot is on or came from last
+  bool last_map_is_ramp_ = false;  // the map matched last: ramp_map_ or that of last_level_
+  Attitude ramp_attitude_;         // at the first scan of ramp_map_
+  LevelId last_level_ = 0;
   Attitude previous_attitude_;
   // Covariance of (x, y, yaw) gathered by the odometry since the last successful match: a pose
   // dead-reckoned over a ramp is trusted less than one matched a scan ago.

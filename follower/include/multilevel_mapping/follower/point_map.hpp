@@ -41,9 +41,10 @@ class PointMap2d {
   }
 
   void add(const MapPoint& point);
-  /// Averages a new return of the surface at point `index` into it (running mean over at most
-  /// `max_observations`; the normal likewise when both have one). The point stays in its
-  /// bucket: callers only fuse returns that lie within a fraction of a bucket of it.
+  /// Averages a new return of the surface at point `index` into it: the mean of its first
+  /// `max_observations` returns, after which it no longer moves (the normal likewise when the
+  /// return has one). The point stays in its bucket: callers only fuse returns that lie within
+  /// a fraction of a bucket of it.
   void fuse(std::uint32_t index, const MapPoint& observation, std::uint32_t max_observations);
   const std::vector<MapPoint>& points() const { return points_; }
   std::size_t size() const { return points_.size(); }

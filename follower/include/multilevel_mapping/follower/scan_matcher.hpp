@@ -43,11 +43,14 @@ struct ScanMatcherConfig {
   int max_iterations = 30;                 ///< per stage
   double coarse_correspondence_m = 0.5;    ///< stage 1: pairs farther apart are not used
   double fine_correspondence_m = 0.2;      ///< stage 2, from the stage-1 result
-  double point_sigma_m = 0.03;             ///< std-dev of one point-to-line residual
+  double point_sigma_m = 0.015;            ///< std-dev of one point-to-line residual
   double cauchy_scale_m = 0.05;            ///< Cauchy kernel width, stage 2
   double coarse_cauchy_scale_m = 0.2;      ///< Cauchy kernel width, stage 1
   double max_normal_angle_deg = 45.0;      ///< scan and map normals further apart: no pair
   bool point_to_line = true;               ///< false: the paper's point-to-point metric
+  /// Stage 1 also pairs with map points that have no normal (far, grazing returns), point to
+  /// point; stage 2 never does.
+  bool coarse_point_to_point = true;
   int min_correspondences = 20;            ///< fewer: the match fails, odometry is kept
   double convergence_step_m = 1e-4;        ///< stop when the step is below this ...
   double convergence_step_rad = 1e-5;      ///< ... and this
