@@ -2,6 +2,10 @@
 # robot_id: follower          # default: the node's namespace
 # map_frame: follower/map     # default: <robot_id>/map; odom_frame, base_frame likewise
 publish_period_s: 1.0         # time between LevelGrid publications [s, ROS time]
+drive: false                  # publish the navigator's cmd_vel (the built-in worlds drive waypoint
+                              # routes; true for robots with route: cmd_vel or a real base)
+ramp_goal_drive_through_m: 7.0  # past a ramp_goal, this far on along its heading, map ignored
+                              # (up the ramp onto the level above; 0: stop at the goal) [m]
 mapper:
   resolution_m: 0.05          # grid cell size [m]
   max_tilt_deg: 1.0           # |roll| or |pitch| above this: on a ramp, scans not mapped [deg]
@@ -11,10 +15,25 @@ mapper:
   no_return_clear_range_m: 5.0  # free space along beams without a return (0: none) [m]
   scan_matching: true         # extended ICP against the level's point map (false: dead reckoning)
   merge_distance_m: 0.05      # d_th: a return with no map point this close joins the point map [m]
-  max_fused_observations: 20  # returns within d_th refine that point as a running mean (0: never)
+  max_fused_observations: 100 # a map point is the mean of its first this many returns (0: the first)
   map_voxel_m: 0.25           # bucket size of the point map's neighbour search [m]
   min_map_points: 50          # a level's point map smaller than this is not matched against
   max_ramp_attitude_change_deg: 0.5  # on a ramp, scans are matched while the slope is steady [deg]
+  bridge_ramp_ends: true      # at a ramp's ends, match against the last map (no adding to it)
+  bridge_max_tilt_difference_deg: 3.0  # ... while this close to that map's tilt [deg]
+  max_match_rms_m: 0.025      # a match with larger residual RMS is not used [m]
+  filter_scans: true          # Delaunay filter (scan_filter) before matching and mapping
+  scan_filter:                # Delaunay filter; lengths scale with the beam spacing max(r * dtheta, min_spacing_m)
+    min_spacing_m: 0.01       # floor of the expected spacing [m]
+    link_spacing_factor: 3.0  # a Delaunay edge shorter than this times the spacing (+ link_noise_m) links
+    link_noise_m: 0.05        # range-noise allowance of links and mixed pixels [m]
+    max_link_beams: 2         # only returns at most this many beams apart link
+    min_cluster_points: 8     # linked groups this large are surfaces
+    min_object_size_m: 0.3    # smaller smooth groups count as objects this wide [m]
+    line_tolerance_m: 0.05    # a return on the line through two others, within this [m] ...
+    line_run_beams: 4         # ... along this many beams is kept (grazing walls)
+    mixed_pixel_jump_factor: 4.0  # range jumps beyond this times the spacing: mixed pixel
+    thin_spacing_m: 0.0       # even out density to this spacing (0: off) [m]
   scan_points:
     max_range_m: 20.0         # returns beyond this are not matched [m]
     normal_radius_m: 0.25     # neighbours along the scan that fit a return's normal [m]
@@ -27,9 +46,10 @@ mapper:
     coarse_cauchy_scale_m: 0.2     # stage 1: Cauchy kernel width [m]
     fine_correspondence_m: 0.2     # stage 2 [m]
     cauchy_scale_m: 0.05           # stage 2 [m]
-    point_sigma_m: 0.03            # std-dev of one point-to-line residual [m]
+    point_sigma_m: 0.015           # std-dev of one point-to-line residual [m]
     max_normal_angle_deg: 45.0     # scan and map normals further apart do not pair [deg]
     point_to_line: true            # false: the paper's point-to-point metric
+    coarse_point_to_point: true    # stage 1 also pairs with map points without a normal
     min_correspondences: 20        # fewer: the match fails and odometry is kept
     convergence_step_m: 0.0001     # stop when a step is below this [m] ...
     convergence_step_rad: 0.00001  # ... and this [rad]
@@ -45,3 +65,33 @@ mapper:
     miss: -0.41
     clamp_min: -2.0
     clamp_max: 3.5
+navigation:                   # frontier exploration, A* to goals, pure pursuit (when drive)
+  replan_period_s: 1.0        # the path to the frontier or goal is planned again this often [s]
+  progress_timeout_s: 15.0    # a target is given up (a frontier blacklisted) after this long ... [s]
+  progress_distance_m: 0.2    # ... without moving this far [m]
+  cost_map:
+    robot_radius_m: 0.25      # cells this close to an occupied one are lethal [m]
+    clearance_m: 0.3          # beyond the radius the soft cost falls to 0 over this [m]
+    clearance_weight: 2.0     # soft cost at the radius: a step costs (1 + this) x its length
+    unknown_traversable: false  # plan through unknown cells
+    occupied_thresh: 0.65     # cell probability above this: occupied (map_server's rule)
+    free_thresh: 0.196        # below this: free
+  planner:
+    escape_start: true        # a start inside the inflation climbs out of it
+    shortcut: true            # line-of-sight shortcuts straighten the paths
+  frontiers:
+    min_length_m: 0.3         # shorter frontier clusters are ignored [m]
+    size_gain: 1.0            # cost = path cost - size_gain x frontier length [m/m]
+    blacklist_radius_m: 0.5   # goals this close to a failed one are not chosen again [m]
+  path_follower:              # pure pursuit
+    lookahead_m: 0.4          # along the path to the pursued point [m]
+    max_linear_mps: 0.4       # [m/s]
+    min_linear_mps: 0.05      # floor of the slow-down near the goal [m/s]
+    max_angular_radps: 1.0    # [rad/s]
+    max_lateral_accel_mps2: 0.5  # in turns v <= sqrt(this / curvature) [m/s^2]
+    slow_down_distance_m: 0.5  # speed ramps down over this last part of the path [m]
+    rotate_in_place_rad: 0.8  # heading error above which it turns on the spot [rad]
+    heading_gain: 1.5         # angular speed per heading error on the spot [1/s]
+    goal_tolerance_m: 0.1     # reached within this of the path's end [m]
+    yaw_tolerance_rad: 0.1    # and within this of a goal's heading [rad]
+    blocked_check_m: 1.5      # path length ahead checked against the cost map [m]

@@ -9,7 +9,8 @@ lockstep_timeout_s: 10.0      # wall time to wait for an acknowledgement before 
 wait_for_subscribers_s: 30.0  # wall time to wait for the robots' consumers before starting [s]
 realtime_factor: 0.0          # without lockstep: sim seconds per wall second (0: flat out)
 progress_period_s: 2.0        # wall time between progress lines [s]
-max_sim_time_s: 0.0           # end the run at this sim time (0: when every waypoint route is done)
+max_sim_time_s: 0.0           # end the run at this sim time (0: at the world's max_sim_time_s, if
+                              # it sets one, else when every waypoint route is done)
 sim:
   dt_s: 0.1                   # simulation step = scan period [s]
   lidar2d:                    # 2D LiDAR (like a Hokuyo UTM-30LX)

@@ -6,7 +6,7 @@ add_library(mlm_follower_core
   src/follower_mapper.cpp
   src/node_config.cpp)
 target_include_directories(mlm_follower_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mlm_follower_core PUBLIC mlm_common)
+target_link_libraries(mlm_follower_core PUBLIC mlm_common mlm_scan_filter mlm_navigation)
 mlm_target_options(mlm_follower_core)
 
 mlm_add_gtest(scan_sync_test mlm_follower_core)
@@ -21,3 +21,4 @@ mlm_target_options(follower_node)
 include(cmake/scan_filter.cmake)
 include(cmake/pose_graph.cmake)
 include(cmake/navigation.cmake)
+include(cmake/correlative_matcher.cmake)

@@ -1,5 +1,6 @@
 <!-- Everything on one machine: the simulator, the follower in /follower, the base station.
-     The run ends by itself when the route is done; outputs go to output_dir.
+     The run ends by itself when the route is done (or at the world's max_sim_time_s);
+     outputs go to output_dir. drive:=true: the follower explores by cmd_vel.
      Lockstep (default): as fast as the pipeline allows, the same result on any machine.
      rviz:=true: free-running at realtime_factor (1.0) with rviz showing maps, scans and poses. -->
 <launch>
@@ -9,6 +10,8 @@
   <arg name="output_dir" default="$(find multilevel_mapping)/output/$(arg world)"/>
   <arg name="exit_when_done" default="true"/>
   <arg name="rviz" default="false"/>
+  <!-- true for worlds whose follower has route: cmd_vel (scripts/demo.sh sets it for them) -->
+  <arg name="drive" default="false"/>
   <arg name="lockstep" default="$(eval not arg('rviz'))"/>
   <arg name="realtime_factor" default="$(eval 1.0 if arg('rviz') else 0.0)"/>
 
@@ -22,6 +25,7 @@
   </include>
   <include file="$(find multilevel_mapping)/launch/follower.launch">
     <arg name="robot" value="follower"/>
+    <arg name="drive" value="$(arg drive)"/>
   </include>
   <include file="$(find multilevel_mapping)/launch/base_station.launch">
     <arg name="robots" value="[follower]"/>

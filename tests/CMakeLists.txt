@@ -15,6 +15,10 @@ foreach(world four_ramps mezzanine long_corridor)
     DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
 endforeach()
 
+# The follower explores a world with no route by itself (cmd_vel) and maps its floor.
+add_rostest(follower_explore.test
+  DEPENDENCIES sim_node follower_node ${PROJECT_NAME}_generate_messages_py)
+
 mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_base_station_core)
 
 # The pipeline on a recorded bag instead of the simulator.

@@ -431,6 +431,14 @@ robots:
               "within 0.25 m of walls[0]");
 }
 
+// Command-driven robots never finish a route: a world can bound its run instead.
+TEST(WorldTest, ReadsTheRunTimeLimit) {
+  EXPECT_DOUBLE_EQ(parseWorld(kLevels + kRobot, kSource).max_sim_time_s, 0.0);
+  EXPECT_DOUBLE_EQ(parseWorld("max_sim_time_s: 120\n" + kLevels + kRobot, kSource).max_sim_time_s,
+                   120.0);
+  expectError("max_sim_time_s: -1\n" + kLevels + kRobot, "max_sim_time_s", "must not be negative");
+}
+
 const char* const kMezzanine = MLM_SOURCE_DIR "/sim/worlds/mezzanine.yaml";
 
 TEST(WorldTest, TheMezzanineHasTwoFloorsOverOnePoint) {
@@ -537,7 +545,8 @@ TEST_P(BuiltInWorldTest, GapsBetweenWallsAreAtLeastOneMetre) {
 
 INSTANTIATE_TEST_SUITE_P(Worlds, BuiltInWorldTest,
                          ::testing::Values("two_level_ramp.yaml", "four_ramps.yaml",
-                                           "mezzanine.yaml", "long_corridor.yaml"));
+                                           "mezzanine.yaml", "long_corridor.yaml",
+                                           "explore_rooms.yaml"));
 
 TEST(WorldTest, EveryBuiltInWorldIsTestedAndHasMaterials) {
   int worlds = 0;
@@ -553,7 +562,9 @@ TEST(WorldTest, EveryBuiltInWorldIsTestedAndHasMaterials) {
       EXPECT_GT((ramp_look.color - floor_look.color).norm(), 0.3) << entry.path();
     }
   }
-  EXPECT_EQ(worlds, 4) << "add the new world to BuiltInWorldTest and SimulatorTest";
+  // SimulatorTest drives the waypoint routes to their end; explore_rooms (route: cmd_vel) has
+  // none: tests/follower_explore.test drives it.
+  EXPECT_EQ(worlds, 5) << "add the new world to BuiltInWorldTest and SimulatorTest";
 }
 
 }  // namespace

@@ -10,6 +10,8 @@ add_library(mlm_navigation STATIC
   src/navigation_config.cpp)
 target_include_directories(mlm_navigation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_navigation PUBLIC mlm_common)
+# PIC: linked into the shared follower core library.
+set_target_properties(mlm_navigation PROPERTIES POSITION_INDEPENDENT_CODE ON)
 mlm_target_options(mlm_navigation)
 
 mlm_add_gtest(navigation_test mlm_navigation)

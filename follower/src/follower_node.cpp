@@ -2,6 +2,8 @@
 // odometry and IMU, publishes its pose estimate, tf <robot>/map -> <robot>/odom, one
 // LevelGrid and one point map (M^i) per level, its processing times, and a frame_done
 // acknowledgement per scan for the simulator's lockstep mode.
+// With `drive: true` it also drives the robot: frontier exploration of the current level, or
+// a goal from `ramp_goal`, through cmd_vel (see Navigator).
 #include "multilevel_mapping/follower/node_config.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
@@ -11,13 +13,16 @@
 
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/LaserScan.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_msgs/Header.h>
+#include <std_msgs/String.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
@@ -36,6 +41,11 @@ constexpr char kLevelGrid[] = "level_grid";
 constexpr char kPointMap[] = "point_map";
 constexpr char kTiming[] = "timing";
 constexpr char kFrameDone[] = "frame_done";
+// Driving (drive: true).
+constexpr char kCmdVel[] = "cmd_vel";
+constexpr char kRampGoal[] = "ramp_goal";
+constexpr char kPlan[] = "plan";
+constexpr char kNavigationState[] = "navigation_state";
 }  // namespace topics
 
 class FollowerNode {
@@ -54,6 +64,7 @@ class FollowerNode {
     odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &FollowerNode::onOdometry, this);
     imu_sub_ = nh_.subscribe(topics::kImu, 2000, &FollowerNode::onImu, this);
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &FollowerNode::onSimStatus, this);
+    if (config_.drive) setUpDriving();
   }
 
  private:
@@ -96,9 +107,11 @@ class FollowerNode {
     processReady();
     if (sync_.droppedScans() > reported_dropped_) {
       reported_dropped_ = sync_.droppedScans();
-      ROS_WARN_THROTTLE(5.0, "[%s] %zu scans dropped so far: no odometry or IMU sample came "
-                        "around their stamps (is %s/imu publishing?)",
-                        config_.robot_id.c_str(), reported_dropped_, nh_.getNamespace().c_str());
+      ROS_WARN_THROTTLE(5.0, "[%s] %zu scans dropped so far: %zu found no odometry (%s) and "
+                        "%zu no IMU attitude (%s) around their stamps; is that topic published?",
+                        config_.robot_id.c_str(), reported_dropped_,
+                        sync_.droppedWithoutOdometry(), odom_sub_.getTopic().c_str(),
+                        sync_.droppedWithoutAttitude(), imu_sub_.getTopic().c_str());
     }
   }
 
@@ -118,6 +131,7 @@ class FollowerNode {
   }
 
   void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
+    if (msg->done) stopDriving();
     // At the end of a simulated run every grid goes out once the last scan is in, so the base
     // station's export holds every scan.
     if (msg->done && !final_stamp_) {
@@ -163,12 +177,19 @@ class FollowerNode {
       const ros::Time stamp(input.scan.stamp_s);
       last_stamp_ = stamp;
       publishPose(result, input, stamp);
+      if (result.no_returns) {
+        ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s has no return within [%.2f, %.2f] m: not "
+                          "mapped (a blinded or failing scanner clears no walls); the pose "
+                          "follows odometry", config_.robot_id.c_str(), input.scan.stamp_s,
+                          input.scan.range_min_m, input.scan.range_max_m);
+      }
       if (result.new_level) {
         ROS_INFO("[%s] entered new level %d at height %.2f m", config_.robot_id.c_str(),
                  result.level, result.T_map_base.translation().z());
       }
       if ((stamp - last_grid_publish_).toSec() >= config_.publish_period_s) publishGrids();
       publishFinalGridsIfDue();
+      drive(result, stamp);  // before the acknowledgement: lockstep steps with this command
       acknowledge(stamp);
     }
   }
@@ -252,6 +273,124 @@ class FollowerNode {
     return cloud;
   }
 
+  // ---- Driving (drive: true): the navigator on the current level's grid, cmd_vel out. ----
+
+  void setUpDriving() {
+    navigator_.emplace(config_.navigation);
+    cmd_vel_pub_ = nh_.advertise<geometry_msgs::Twist>(topics::kCmdVel, 10);
+    plan_pub_ = nh_.advertise<nav_msgs::Path>(topics::kPlan, 1, true);
+    navigation_state_pub_ = nh_.advertise<std_msgs::String>(topics::kNavigationState, 10, true);
+    ramp_goal_sub_ = nh_.subscribe(topics::kRampGoal, 10, &FollowerNode::onRampGoal, this);
+  }
+
+  /// One navigation step at the scan's pose estimate, on the grid of the level it was mapped
+  /// into; publishes the command, the state when it changes and the path when it changes.
+  void drive(const ScanResult& result, const ros::Time& stamp) {
+    if (!navigator_ || driving_stopped_) return;
+    const auto grid = mapper_->grids().find(result.level);
+    if (grid == mapper_->grids().end()) {
+      publishCommand({});  // no grid of this level yet: nothing to plan on
+      return;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const NavigationOutput out =
+        navigator_->update(grid->second, toPose2(result.T_map_base), stamp.toSec());
+    navigation_timings_ms_.push_back(std::chrono::duration<double, std::milli>(
+                                         std::chrono::steady_clock::now() - start).count());
+    publishCommand(out.command);
+    publishNavigationState(out, stamp);
+    publishPlan(stamp, grid->second.levelHeight());
+    if ((stamp - last_navigation_timing_).toSec() >= config_.publish_period_s) {
+      publishNavigationTimings(stamp);
+    }
+  }
+
+  void onRampGoal(const geometry_msgs::PoseStamped::ConstPtr& msg) {
+    if (driving_stopped_) {
+      ROS_WARN_THROTTLE(5.0, "[%s] ramp goal ignored: the simulation is done, the robot stays",
+                        config_.robot_id.c_str());
+      return;
+    }
+    // tf2 takes frame ids without a leading slash; accept both spellings.
+    const std::string& frame = msg->header.frame_id;
+    if (frame != config_.map_frame && frame != "/" + config_.map_frame) {
+      ROS_WARN_THROTTLE(5.0, "[%s] ramp goal in frame '%s' ignored: goals must be given in the "
+                        "follower's map frame '%s'", config_.robot_id.c_str(), frame.c_str(),
+                        config_.map_frame.c_str());
+      return;
+    }
+    const Pose2 T_map_goal = toPose2(ros_conversions::fromPoseMsg(msg->pose));
+    navigator_->setGoal(T_map_goal, config_.ramp_goal_drive_through_m);
+    ROS_INFO("[%s] ramp goal (%.2f, %.2f, yaw %.2f rad): driving there, then %.1f m on",
+             config_.robot_id.c_str(), T_map_goal.translation().x(),
+             T_map_goal.translation().y(), yawOf(T_map_goal), config_.ramp_goal_drive_through_m);
+  }
+
+  /// The run is over: one zero command, and no more.
+  void stopDriving() {
+    if (!navigator_ || driving_stopped_) return;
+    driving_stopped_ = true;
+    publishCommand({});
+    ROS_INFO("[%s] simulation done: stopped driving", config_.robot_id.c_str());
+  }
+
+  void publishCommand(const VelocityCommand& command) {
+    geometry_msgs::Twist twist;
+    twist.linear.x = command.linear_mps;
+    twist.angular.z = command.angular_radps;
+    cmd_vel_pub_.publish(twist);
+  }
+
+  void publishNavigationState(const NavigationOutput& out, const ros::Time& stamp) {
+    if (published_state_ == out.state) return;
+    published_state_ = out.state;
+    std_msgs::String state;
+    state.data = toString(out.state);
+    navigation_state_pub_.publish(state);
+    if (out.state == NavigationState::kGoalUnreachable) {
+      ROS_WARN("[%s] %.1f s: ramp goal unreachable (%s); planning again every %.1f s",
+               config_.robot_id.c_str(), stamp.toSec(), toString(out.plan_status),
+               config_.navigation.replan_period_s);
+    } else {
+      ROS_INFO("[%s] %.1f s: navigation %s", config_.robot_id.c_str(), stamp.toSec(),
+               state.data.c_str());
+    }
+  }
+
+  /// The navigator's path, in the map frame at the level's height, each time it changes.
+  void publishPlan(const ros::Time& stamp, double level_height_m) {
+    const std::vector<Vector2>& points = navigator_->path().points_in_map;
+    if (points == published_plan_) return;
+    published_plan_ = points;
+    nav_msgs::Path plan;
+    plan.header.stamp = stamp;
+    plan.header.frame_id = config_.map_frame;
+    for (const Vector2& point : points) {
+      geometry_msgs::PoseStamped pose;
+      pose.header = plan.header;
+      pose.pose.position.x = point.x();
+      pose.pose.position.y = point.y();
+      pose.pose.position.z = level_height_m;
+      pose.pose.orientation.w = 1.0;
+      plan.poses.push_back(pose);
+    }
+    plan_pub_.publish(plan);
+  }
+
+  void publishNavigationTimings(const ros::Time& stamp) {
+    last_navigation_timing_ = stamp;
+    if (navigation_timings_ms_.empty()) return;
+    multilevel_mapping::Timing timing;
+    timing.header.stamp = stamp;
+    timing.robot_id = config_.robot_id;
+    timing.module = "follower_navigation";
+    timing.samples_ms.assign(navigation_timings_ms_.begin(), navigation_timings_ms_.end());
+    timing_pub_.publish(timing);
+    navigation_timings_ms_.clear();
+  }
+
+  // ---- end of driving ----
+
   ros::NodeHandle nh_;
   FollowerNodeConfig config_;
   std::optional<FollowerMapper> mapper_;
@@ -268,6 +407,15 @@ class FollowerNode {
   std::size_t reported_dropped_ = 0;
   ros::Publisher pose_pub_, grid_pub_, point_map_pub_, timing_pub_, done_pub_;
   ros::Subscriber scan_sub_, odom_sub_, imu_sub_, status_sub_;
+  // Driving (drive: true).
+  std::optional<Navigator> navigator_;
+  bool driving_stopped_ = false;  // the simulation is done
+  std::optional<NavigationState> published_state_;
+  std::vector<Vector2> published_plan_;
+  std::vector<double> navigation_timings_ms_;
+  ros::Time last_navigation_timing_;
+  ros::Publisher cmd_vel_pub_, plan_pub_, navigation_state_pub_;
+  ros::Subscriber ramp_goal_sub_;
 };
 
 }  // namespace mlm::follower

@@ -18,8 +18,17 @@ void loadFollowerNodeConfig(ConfigReader& reader, const std::string& default_rob
     ConfigReader mapper = reader.child("mapper");
     loadFollowerMapperConfig(mapper, config.mapper);
   }
+  reader.get("drive", config.drive);
+  reader.get("ramp_goal_drive_through_m", config.ramp_goal_drive_through_m);
+  if (reader.has("navigation")) {
+    ConfigReader navigation = reader.child("navigation");
+    loadNavigationConfig(navigation, config.navigation);
+  }
   reader.rejectUnknownKeys();
   if (!(config.publish_period_s > 0.0)) reader.fail("publish_period_s", "must be positive");
+  if (!(config.ramp_goal_drive_through_m >= 0.0)) {
+    reader.fail("ramp_goal_drive_through_m", "must not be negative");
+  }
 }
 
 }  // namespace mlm::follower

@@ -47,6 +47,8 @@ class SimNode {
   SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh) : nh_(nh) {
     loadConfig(private_nh);
     World world = loadWorld(config_.world_file);
+    // The node's limit, when set, overrides the world's own.
+    if (!(config_.max_sim_time_s > 0.0)) config_.max_sim_time_s = world.max_sim_time_s;
     simulator_ = std::make_unique<Simulator>(std::move(world), config_.sim);
     clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>(topics::kClock, 10);
     status_pub_ = nh_.advertise<multilevel_mapping::SimStatus>(topics::kStatus, 1, true);

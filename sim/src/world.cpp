@@ -339,7 +339,9 @@ World readWorld(ConfigReader root, const std::string& source) {
   const auto boxes = entries(root, "boxes", false);
   const auto pillars = entries(root, "pillars", false);
   const auto robots = entries(root, "robots", true);
+  root.get("max_sim_time_s", world.max_sim_time_s);
   root.rejectUnknownKeys();
+  if (!(world.max_sim_time_s >= 0.0)) root.fail("max_sim_time_s", "must not be negative");
   // Materials, then levels: the other entries refer to them; robots last: they check walls,
   // boxes and pillars.
   std::set<std::string> material_names;

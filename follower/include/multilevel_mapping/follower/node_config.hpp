@@ -3,6 +3,7 @@
 #pragma once
 
 #include "multilevel_mapping/follower/follower_mapper.hpp"
+#include "multilevel_mapping/follower/navigator.hpp"
 
 #include <string>
 
@@ -15,6 +16,14 @@ struct FollowerNodeConfig {
   std::string base_frame;         ///< default <robot_id>/base_link
   double publish_period_s = 1.0;  ///< ROS time between grid publications [s]
   FollowerMapperConfig mapper;    ///< section `mapper`
+  /// Publish the navigator's cmd_vel (frontier exploration, goals from `ramp_goal`); false:
+  /// the robot is driven otherwise (a simulated waypoint route, a joystick) and no navigation
+  /// runs.
+  bool drive = false;
+  /// A `ramp_goal` is driven to, then this far straight on along its heading, up the ramp and
+  /// onto the level above, without looking at the map (0: stop at the goal) [m].
+  double ramp_goal_drive_through_m = 7.0;
+  NavigationConfig navigation;    ///< section `navigation`
 };
 
 /// Reads every key; `default_robot_id` is used when `robot_id` is absent. Throws InputError on

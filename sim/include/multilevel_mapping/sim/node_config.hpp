@@ -19,7 +19,7 @@ struct SimNodeConfig {
   double realtime_factor = 0.0;            ///< without lockstep: sim s per wall s (0: flat out)
   double progress_period_s = 2.0;          ///< wall time between progress lines [s]
   double linger_after_done_s = 60.0;       ///< stay up this long after the run [s]
-  double max_sim_time_s = 0.0;             ///< end the run at this sim time (0: at route ends)
+  double max_sim_time_s = 0.0;             ///< end the run here (0: the world's, else route ends)
   SimConfig sim;                           ///< section `sim`; key `seed` overrides sim.seed
 };
 

@@ -133,6 +133,9 @@ struct World {
   std::vector<PillarSpec> pillars;
   std::vector<RobotSpec> robots;
   std::vector<Material> materials{Material{}};  ///< [0] is the default material
+  /// A run ends at this sim time at the latest (0: no limit). Routes driven by cmd_vel never
+  /// end, so a world of only such robots needs it to end by itself [s].
+  double max_sim_time_s = 0.0;
 
   /// The level with this id; nullptr when there is none.
   const LevelSpec* findLevel(LevelId id) const;
