@@ -19,6 +19,7 @@ mapper:
   map_voxel_m: 0.25           # bucket size of the point map's neighbour search [m]
   min_map_points: 50          # a level's point map smaller than this is not matched against
   max_ramp_attitude_change_deg: 0.5  # on a ramp, scans are matched while the slope is steady [deg]
+  use_gyro_yaw: true          # heading changes from the IMU's gyro, not the wheels, when it has one
   bridge_ramp_ends: true      # at a ramp's ends, match against the last map (no adding to it)
   bridge_max_tilt_difference_deg: 3.0  # ... while this close to that map's tilt [deg]
   max_match_rms_m: 0.025      # a match with larger residual RMS is not used [m]
@@ -60,6 +61,7 @@ mapper:
     rotation_per_m: 0.015     # [rad per m]
     min_translation_m: 0.002  # [m]
     min_rotation_rad: 0.001   # [rad]
+    gyro_rotation_sigma_rad: 0.0005  # of a heading change from the gyro [rad]
   log_odds:                   # inverse sensor model (OctoMap's defaults)
     hit: 0.85
     miss: -0.41

@@ -85,7 +85,7 @@ TEST(FollowerMapper, ClimbsARampIntoANewLevelAndComesBack) {
   double t = 0.0;
   const auto step = [&](double along_m, double pitch) {
     odom_x += along_m;
-    return mapper.processScan(roomScan(t += 0.1, makePose2(odom_x, 0.0, 0.0), Attitude{0.0, pitch},
+    return mapper.processScan(roomScan(t += 0.1, makePose2(odom_x, 0.0, 0.0), Attitude{0.0, pitch, std::nullopt},
                                        Vector2(0.0, 0.0), 0.0));
   };
   for (int i = 0; i < 3; ++i) EXPECT_EQ(step(0.0, 0.0).level, 0);

@@ -18,7 +18,7 @@ TEST(ScanSynchronizer, IdenticalStampsMatchAtOnce) {
   EXPECT_TRUE(sync.popReady().empty());  // no odometry, no IMU yet
   sync.addOdometry(1.0, makePose2(2.0, 0.0, 0.0));
   EXPECT_TRUE(sync.popReady().empty());
-  sync.addAttitude(1.0, Attitude{0.0, 0.1});
+  sync.addAttitude(1.0, Attitude{0.0, 0.1, std::nullopt});
   const auto ready = sync.popReady();
   ASSERT_EQ(ready.size(), 1u);
   EXPECT_DOUBLE_EQ(ready[0].T_odom_base.translation().x(), 2.0);
@@ -28,10 +28,10 @@ TEST(ScanSynchronizer, IdenticalStampsMatchAtOnce) {
 TEST(ScanSynchronizer, InterpolatesBetweenSamples) {
   ScanSynchronizer sync;
   sync.addOdometry(0.0, makePose2(0.0, 0.0, 3.0));
-  sync.addAttitude(0.0, Attitude{0.0, 0.0});
+  sync.addAttitude(0.0, Attitude{0.0, 0.0, std::nullopt});
   sync.addScan(scanAt(0.25));
   sync.addOdometry(1.0, makePose2(4.0, 0.0, -3.0));  // yaw wraps through pi
-  sync.addAttitude(1.0, Attitude{0.4, 0.8});
+  sync.addAttitude(1.0, Attitude{0.4, 0.8, std::nullopt});
   const auto ready = sync.popReady();
   ASSERT_EQ(ready.size(), 1u);
   EXPECT_NEAR(ready[0].T_odom_base.translation().x(), 1.0, 1e-12);
@@ -102,6 +102,21 @@ TEST(ScanSynchronizer, WithoutAnyImuScansAreDroppedAndCountedNotQueued) {
   EXPECT_GE(sync.droppedScans(), 14u);  // all but those within max_wait of the newest scan
   EXPECT_EQ(sync.droppedWithoutAttitude(), sync.droppedScans());
   EXPECT_EQ(sync.droppedWithoutOdometry(), 0u);
+}
+
+TEST(GyroYawIntegrator, IntegratesTheWorldYawRateAndIgnoresOlderSamples) {
+  GyroYawIntegrator gyro;
+  EXPECT_DOUBLE_EQ(gyro.add(0.0, Vector3(0, 0, 0.5), 0.0, 0.0), 0.0);  // the first sample starts
+  for (int i = 1; i <= 10; ++i) gyro.add(0.1 * i, Vector3(0, 0, 0.5), 0.0, 0.0);
+  EXPECT_NEAR(gyro.add(1.0, Vector3(0, 0, 9.0), 0.0, 0.0), 0.5, 1e-12);  // same stamp: no time
+  EXPECT_NEAR(gyro.add(0.5, Vector3(0, 0, 9.0), 0.0, 0.0), 0.5, 1e-12);  // older: ignored
+  // Pitched by 30 degrees, turning about the world's vertical at 0.2 rad/s: the body sees the
+  // rate split between its z and x axes, and the integral is the world yaw again.
+  GyroYawIntegrator pitched;
+  const double pitch = M_PI / 6;
+  const Vector3 in_base(-std::sin(pitch) * 0.2, 0.0, std::cos(pitch) * 0.2);
+  pitched.add(0.0, in_base, 0.0, pitch);
+  EXPECT_NEAR(pitched.add(2.0, in_base, 0.0, pitch), 0.4, 1e-12);
 }
 
 }  // namespace

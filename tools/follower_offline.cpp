@@ -90,6 +90,7 @@ int run(const Options& options) {
   std::vector<double> times_ms;
   std::map<mlm::LevelId, LevelError> per_level;
   std::size_t matched = 0, degenerate = 0, mapped = 0;
+  mlm::follower::GyroYawIntegrator gyro_yaw;
   // A robot driven by cmd_vel gets no commands here and stands still: such a world ends at its
   // max_sim_time_s.
   const bool command_driven = std::any_of(world.robots.begin(), world.robots.end(),
@@ -120,7 +121,9 @@ int run(const Options& options) {
       mlm::Pose3 imu = mlm::Pose3::Identity();
       imu.linear() = frame.imu.orientation.normalized().toRotationMatrix();
       const mlm::Vector3 rpy = mlm::rollPitchYawOf(imu);
-      input.attitude = {rpy.x(), rpy.y()};
+      input.attitude = {rpy.x(), rpy.y(),
+                        gyro_yaw.add(frame.stamp_s, frame.imu.angular_velocity_radps, rpy.x(),
+                                     rpy.y())};
       const auto start = std::chrono::steady_clock::now();
       const mlm::follower::ScanResult result = mapper.processScan(input);
       times_ms.push_back(std::chrono::duration<double, std::milli>(

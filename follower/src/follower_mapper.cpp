@@ -31,6 +31,7 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   }
   reader.get("max_ramp_attitude_change_deg", config.max_ramp_attitude_change_deg);
   reader.get("bridge_ramp_ends", config.bridge_ramp_ends);
+  reader.get("use_gyro_yaw", config.use_gyro_yaw);
   reader.get("bridge_max_tilt_difference_deg", config.bridge_max_tilt_difference_deg);
   reader.get("max_match_rms_m", config.max_match_rms_m);
   if (reader.has("scan_points")) {
@@ -49,8 +50,10 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
     section.get("rotation_per_m", model.rotation_per_m);
     section.get("min_translation_m", model.min_translation_m);
     section.get("min_rotation_rad", model.min_rotation_rad);
+    section.get("gyro_rotation_sigma_rad", model.gyro_rotation_sigma_rad);
     section.rejectUnknownKeys();
-    if (!(model.min_translation_m > 0.0) || !(model.min_rotation_rad > 0.0)) {
+    if (!(model.min_translation_m > 0.0) || !(model.min_rotation_rad > 0.0) ||
+        !(model.gyro_rotation_sigma_rad > 0.0)) {
       section.fail("min_translation_m", "the floors of the std-devs must be positive");
     }
   }
@@ -99,7 +102,12 @@ FollowerMapper::FollowerMapper(FollowerMapperConfig config)
 ScanResult FollowerMapper::processScan(const SyncedScan& input) {
   // 1. Predict with the slope-corrected odometry; its uncertainty grows until a match.
   const Pose2 increment = integrateOdometry(input);
-  unmatched_covariance_ += odometryInformation(increment, config_.odometry_noise).inverse();
+  Eigen::Matrix3d increment_covariance =
+      odometryInformation(increment, config_.odometry_noise).inverse();
+  if (gyro_turn_) {
+    increment_covariance(2, 2) = std::pow(config_.odometry_noise.gyro_rotation_sigma_rad, 2);
+  }
+  unmatched_covariance_ += increment_covariance;
   // 2. Level gating: no mapping while tilted, a new or known level once flat again.
   const Attitude previous_attitude = previous_attitude_;
   previous_attitude_ = input.attitude;
@@ -226,9 +234,19 @@ Pose2 FollowerMapper::integrateOdometry(const SyncedScan& input) {
   if (!initialized_) {
     initialized_ = true;
     T_odom_base_prev_ = input.T_odom_base;
+    gyro_yaw_prev_ = input.attitude.gyro_yaw_rad;
   }
   const Pose2 increment = T_odom_base_prev_.inverse() * input.T_odom_base;
   T_odom_base_prev_ = input.T_odom_base;
+  // A gyro turns far more exactly than the wheels (no slip, no track-width error): its heading
+  // change, when there is one, replaces the wheels'.
+  double turn = yawOf(increment);
+  gyro_turn_ = false;
+  if (config_.use_gyro_yaw && input.attitude.gyro_yaw_rad && gyro_yaw_prev_) {
+    turn = wrapAngle(*input.attitude.gyro_yaw_rad - *gyro_yaw_prev_);
+    gyro_turn_ = true;
+  }
+  gyro_yaw_prev_ = input.attitude.gyro_yaw_rad;
   // Wheels measure the distance along the surface; on a slope of pitch p only cos(p) of it is
   // horizontal and -sin(p) of it is climb (REP 103: positive pitch is nose down).
   const double pitch = input.attitude.pitch_rad;
@@ -236,11 +254,9 @@ Pose2 FollowerMapper::integrateOdometry(const SyncedScan& input) {
   const Vector2 horizontal = Eigen::Rotation2Dd(yaw_rad_) * (step_in_base * std::cos(pitch));
   position_.head<2>() += horizontal;
   position_.z() += -std::sin(pitch) * step_in_base.x();
-  yaw_rad_ = wrapAngle(yaw_rad_ + yawOf(increment));
+  yaw_rad_ = wrapAngle(yaw_rad_ + turn);
   T_map_base_ = makePose3(position_, input.attitude.roll_rad, pitch, yaw_rad_);
-  Pose2 horizontal_increment = increment;
-  horizontal_increment.translation() = step_in_base * std::cos(pitch);
-  return horizontal_increment;
+  return makePose2(step_in_base.x() * std::cos(pitch), step_in_base.y() * std::cos(pitch), turn);
 }
 
 FollowerMapper::LevelStep FollowerMapper::updateLevel(const Attitude& attitude) {

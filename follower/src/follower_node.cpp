@@ -126,7 +126,13 @@ class FollowerNode {
     const auto& q = msg->orientation;
     orientation.linear() = Quaternion(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
     const Vector3 rpy = rollPitchYawOf(orientation);
-    sync_.addAttitude(msg->header.stamp.toSec(), Attitude{rpy.x(), rpy.y()});
+    const auto& w = msg->angular_velocity;
+    std::optional<double> gyro_yaw;
+    // An IMU without a gyro marks angular_velocity_covariance[0] = -1 (sensor_msgs/Imu).
+    if (msg->angular_velocity_covariance[0] != -1.0) {
+      gyro_yaw = gyro_yaw_.add(msg->header.stamp.toSec(), Vector3(w.x, w.y, w.z), rpy.x(), rpy.y());
+    }
+    sync_.addAttitude(msg->header.stamp.toSec(), Attitude{rpy.x(), rpy.y(), gyro_yaw});
     processReady();
   }
 
@@ -395,6 +401,7 @@ class FollowerNode {
   FollowerNodeConfig config_;
   std::optional<FollowerMapper> mapper_;
   ScanSynchronizer sync_;
+  GyroYawIntegrator gyro_yaw_;
   bool lidar_mount_ = false;
   std::optional<ros::Time> final_stamp_;  // end of the simulated run, once reported
   bool final_published_ = false;

@@ -1,5 +1,7 @@
 #include "multilevel_mapping/follower/scan_sync.hpp"
 
+#include <cmath>
+
 #include <algorithm>
 #include <limits>
 
@@ -40,6 +42,19 @@ bool ScanSynchronizer::addScan(Scan scan) {
   return true;
 }
 
+double GyroYawIntegrator::add(double stamp_s, const Vector3& angular_velocity_in_base_radps,
+                              double roll_rad, double pitch_rad) {
+  if (last_stamp_s_ && stamp_s > *last_stamp_s_) {
+    // Z-Y-X Euler rates: d(yaw)/dt = (w_y sin(roll) + w_z cos(roll)) / cos(pitch).
+    const double yaw_rate = (angular_velocity_in_base_radps.y() * std::sin(roll_rad) +
+                             angular_velocity_in_base_radps.z() * std::cos(roll_rad)) /
+                            std::cos(pitch_rad);
+    yaw_rad_ += yaw_rate * (stamp_s - *last_stamp_s_);
+  }
+  if (!last_stamp_s_ || stamp_s > *last_stamp_s_) last_stamp_s_ = stamp_s;
+  return yaw_rad_;
+}
+
 std::optional<Pose2> ScanSynchronizer::odometryAt(double stamp_s) const {
   const std::size_t i = firstAtOrAfter(odometry_, stamp_s);
   if (i == odometry_.size()) return std::nullopt;
@@ -60,8 +75,12 @@ std::optional<Attitude> ScanSynchronizer::attitudeAt(double stamp_s) const {
   const AttitudeSample& a = attitude_[i - 1];
   const AttitudeSample& b = attitude_[i];
   const double w = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
-  return Attitude{(1.0 - w) * a.attitude.roll_rad + w * b.attitude.roll_rad,
-                  (1.0 - w) * a.attitude.pitch_rad + w * b.attitude.pitch_rad};
+  Attitude attitude{(1.0 - w) * a.attitude.roll_rad + w * b.attitude.roll_rad,
+                    (1.0 - w) * a.attitude.pitch_rad + w * b.attitude.pitch_rad, std::nullopt};
+  if (a.attitude.gyro_yaw_rad && b.attitude.gyro_yaw_rad) {
+    attitude.gyro_yaw_rad = (1.0 - w) * *a.attitude.gyro_yaw_rad + w * *b.attitude.gyro_yaw_rad;
+  }
+  return attitude;
 }
 
 std::vector<SyncedScan> ScanSynchronizer::popReady() {

@@ -11,6 +11,7 @@
 #include "multilevel_mapping/follower/scan_sync.hpp"
 
 #include <map>
+#include <optional>
 
 namespace mlm::follower {
 
@@ -21,6 +22,7 @@ struct OdometryNoiseModel {
   double rotation_per_m = 0.015;     ///< [rad per m travelled]
   double min_translation_m = 0.002;  ///< floor of the translation std-dev [m]
   double min_rotation_rad = 0.001;   ///< floor of the rotation std-dev [rad]
+  double gyro_rotation_sigma_rad = 0.0005;  ///< rotation std-dev of a gyro increment [rad]
 };
 
 struct FollowerMapperConfig {
@@ -43,6 +45,9 @@ struct FollowerMapperConfig {
   /// Between a level and a ramp (and while settling), scans are matched against the map used
   /// last, without adding to it, instead of dead reckoning.
   bool bridge_ramp_ends = true;
+  /// The heading change between scans from the IMU's gyro (Attitude::gyro_yaw_rad) instead of
+  /// the wheels, when the IMU gives one.
+  bool use_gyro_yaw = true;
   /// ... while roll and pitch differ by at most this from those the map was made at [deg].
   double bridge_max_tilt_difference_deg = 3.0;
   /// A match whose residual RMS is above this is not used: the prediction stands [m].
@@ -108,6 +113,8 @@ class FollowerMapper {
   FollowerMapperConfig config_;
   bool initialized_ = false;
   Pose2 T_odom_base_prev_ = Pose2::Identity();
+  std::optional<double> gyro_yaw_prev_;
+  bool gyro_turn_ = false;  // the last increment turned by the gyro
   Pose3 T_map_base_ = Pose3::Identity();
   Vector3 position_ = Vector3::Zero();
   double yaw_rad_ = 0.0;

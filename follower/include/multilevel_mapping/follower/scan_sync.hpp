@@ -19,10 +19,27 @@ struct Scan {
   std::vector<float> ranges_m;
 };
 
-/// Roll and pitch [rad] of base_link in a gravity-aligned frame, as the IMU reports them.
+/// Roll and pitch [rad] of base_link in a gravity-aligned frame, as the IMU reports them, and
+/// the heading change the gyro measured since some fixed start (the integral of the yaw rate;
+/// only differences between two scans mean anything). Without a gyro it is absent.
 struct Attitude {
   double roll_rad = 0.0;
   double pitch_rad = 0.0;
+  std::optional<double> gyro_yaw_rad;
+};
+
+/// Integrates a gyro's heading: each sample's angular velocity (in base_link) is turned into the
+/// rate of the world-frame yaw at the sample's roll and pitch and counted over the time since
+/// the previous sample. Samples must come in time order; an older one is ignored.
+class GyroYawIntegrator {
+ public:
+  /// The integral so far [rad], for Attitude::gyro_yaw_rad.
+  double add(double stamp_s, const Vector3& angular_velocity_in_base_radps, double roll_rad,
+             double pitch_rad);
+
+ private:
+  std::optional<double> last_stamp_s_;
+  double yaw_rad_ = 0.0;
 };
 
 /// A scan with the odometry pose T_odom_base and the attitude interpolated at its stamp.
