@@ -13,3 +13,10 @@ if [ -f "${MLM_BUILD_DIR}/devel/setup.bash" ]; then
   case "${_mlm_flags}" in *u*) set -u ;; esac
   unset _mlm_flags
 fi
+# The devel space's Python messages (the rostest checkers import them). catkin freezes
+# PYTHONPATH into the environment of every ctest at the first configure, when a fresh clone has
+# no devel space to source yet: so it is set here, before that, too.
+case ":${PYTHONPATH:-}:" in
+  *":${MLM_BUILD_DIR}/devel/lib/python3/dist-packages:"*) ;;
+  *) export PYTHONPATH="${MLM_BUILD_DIR}/devel/lib/python3/dist-packages${PYTHONPATH:+:${PYTHONPATH}}" ;;
+esac
