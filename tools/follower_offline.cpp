@@ -87,7 +87,7 @@ int run(const Options& options) {
   }
   std::optional<mlm::Pose3> T_world_map;
   mlm::Trajectory estimate, truth;
-  std::vector<double> times_ms;
+  std::vector<double> times_ms, match_ms, filter_ms;
   std::map<mlm::LevelId, LevelError> per_level;
   std::size_t matched = 0, degenerate = 0, mapped = 0;
   mlm::follower::GyroYawIntegrator gyro_yaw;
@@ -128,6 +128,8 @@ int run(const Options& options) {
       const mlm::follower::ScanResult result = mapper.processScan(input);
       times_ms.push_back(std::chrono::duration<double, std::milli>(
                              std::chrono::steady_clock::now() - start).count());
+      if (result.matched) match_ms.push_back(result.times.match_ms);
+      if (result.times.filter_ms > 0.0) filter_ms.push_back(result.times.filter_ms);
       const mlm::Pose3 T_world_base = *T_world_map * result.T_map_base;
       estimate.push_back({frame.stamp_s, T_world_base});
       truth.push_back({frame.stamp_s, frame.T_world_base});
@@ -169,6 +171,12 @@ int run(const Options& options) {
   for (const auto& entry : mapper.pointMaps()) map_points += entry.second.size();
   std::printf("time per scan [ms]: median %.3f p99 %.3f; point maps hold %zu points\n",
               time->median, time->p99, map_points);
+  const auto match = mlm::summarize(match_ms);
+  const auto filter = mlm::summarize(filter_ms);
+  if (match && filter) {
+    std::printf("  of which ICP (matched scans): median %.3f p99 %.3f; filter: median %.3f p99 "
+                "%.3f\n", match->median, match->p99, filter->median, filter->p99);
+  }
   return 0;
 }
 

@@ -1,6 +1,7 @@
 #include "multilevel_mapping/follower/follower_mapper.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -9,6 +10,11 @@ namespace mlm::follower {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
+
+// Milliseconds since `start`, added to `total`.
+void addElapsedMs(std::chrono::steady_clock::time_point start, double& total) {
+  total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
 
 }  // namespace
 
@@ -132,7 +138,9 @@ ScanResult FollowerMapper::processScan(const SyncedScan& input) {
   // Spurious returns (isolated, mixed pixels, small clusters) go before matching and mapping.
   std::vector<std::uint8_t> keep;
   if (config_.filter_scans) {
+    const auto start = std::chrono::steady_clock::now();
     ScanFilterResult filtered = filterScan(input.scan, config_.scan_filter);
+    addElapsedMs(start, result.times.filter_ms);
     result.filtered = filtered.isolated + filtered.cluster + filtered.mixed_pixel + filtered.thinned;
     keep = std::move(filtered.keep);
   }
@@ -168,7 +176,9 @@ ScanResult FollowerMapper::processScan(const SyncedScan& input) {
     last_level_ = level_;
     // 3. Correct with the scan match and 4. merge the new points into M^i; 5. update OM_B.
     registerScan(input, keep, point_maps_.at(level_), true, result);
+    const auto start = std::chrono::steady_clock::now();
     insertScan(input.scan, keep);
+    addElapsedMs(start, result.times.grid_ms);
     result.inserted = true;
   }
   result.T_map_base = T_map_base_;
@@ -191,8 +201,10 @@ void FollowerMapper::registerScan(const SyncedScan& input, const std::vector<std
     const std::vector<ScanPoint> sparse =
         config_.scan_points.voxel_size_m > 0.0
             ? voxelSubsample(points, config_.scan_points.voxel_size_m) : points;
+    const auto start = std::chrono::steady_clock::now();
     result.match = matchScan(sparse, map, toPose2(T_map_base_), unmatched_covariance_.inverse(),
                              config_.matcher);
+    addElapsedMs(start, result.times.match_ms);
     // A match that leaves large residuals found no consistent pose: the prediction stands.
     if (result.match.ok() && result.match.rms_m <= config_.max_match_rms_m) {
       result.matched = true;

@@ -76,6 +76,11 @@ struct ScanResult {
   std::size_t points_added = 0;  ///< returns merged into the level's point map
   std::size_t filtered = 0;      ///< returns the scan filter removed
   bool no_returns = false;       ///< not one return in range: neither matched nor mapped
+  struct Times {
+    double filter_ms = 0.0;      ///< the Delaunay filter
+    double match_ms = 0.0;       ///< extended ICP (both maps, when bridging)
+    double grid_ms = 0.0;        ///< ray casting into OM_B
+  } times;                       ///< wall time of the steps [ms]
 };
 
 /// Information matrix over (x, y, yaw), in the frame of the increment's start, of an odometry
