@@ -106,7 +106,35 @@ FollowerMapper::FollowerMapper(FollowerMapperConfig config)
 }
 
 ScanResult FollowerMapper::processScan(const SyncedScan& input) {
-  // 1. Predict with the slope-corrected odometry; its uncertainty grows until a match.
+  // 1. Predict with the slope-corrected odometry and the gyro; uncertainty grows until a match.
+  predict(input);
+  // 2. Level gating: no mapping while tilted, a new or known level once flat again.
+  const Attitude previous_attitude = previous_attitude_;
+  previous_attitude_ = input.attitude;
+  const LevelStep step = updateLevel(input.attitude);
+  ScanResult result;
+  result.level = level_;
+  result.new_level = step == LevelStep::kEnteredNewLevel;
+  // A scan without a single return in range is a blinded or failed scanner, not open space:
+  // it would clear every wall within no_return_clear_range_m.
+  result.no_returns = !hasReturnInRange(input.scan);
+  if (!result.no_returns) {
+    // 3. Drop spurious returns, 4. correct the pose by extended ICP against the map that fits
+    // the robot's tilt, 5. merge the new points into M^i and update OM_B.
+    const std::vector<std::uint8_t> keep = filterReturns(input.scan, result);
+    if (step == LevelStep::kTilted && onSteadySlope(input.attitude, previous_attitude)) {
+      registerOnSlope(input, keep, result);
+    } else if (step == LevelStep::kTilted || step == LevelStep::kSettling) {
+      bridgeRampEnd(input, keep, result);
+    } else {
+      mapOnLevel(input, keep, result);
+    }
+  }
+  result.T_map_base = T_map_base_;
+  return result;
+}
+
+void FollowerMapper::predict(const SyncedScan& input) {
   const Pose2 increment = integrateOdometry(input);
   Eigen::Matrix3d increment_covariance =
       odometryInformation(increment, config_.odometry_noise).inverse();
@@ -114,75 +142,60 @@ ScanResult FollowerMapper::processScan(const SyncedScan& input) {
     increment_covariance(2, 2) = std::pow(config_.odometry_noise.gyro_rotation_sigma_rad, 2);
   }
   unmatched_covariance_ += increment_covariance;
-  // 2. Level gating: no mapping while tilted, a new or known level once flat again.
-  const Attitude previous_attitude = previous_attitude_;
-  previous_attitude_ = input.attitude;
-  const LevelStep step = updateLevel(input.attitude);
-  ScanResult result;
-  result.level = level_;
-  result.inserted = false;
-  result.new_level = step == LevelStep::kEnteredNewLevel;
-  // A scan without a single return in range is a blinded or failed scanner, not open space:
-  // it would clear every wall within no_return_clear_range_m.
-  const bool any_return = std::any_of(input.scan.ranges_m.begin(), input.scan.ranges_m.end(),
-                                      [&](float range) {
-                                        return std::isfinite(range) &&
-                                               range >= input.scan.range_min_m &&
-                                               range <= input.scan.range_max_m;
-                                      });
-  if (!any_return) {
-    result.no_returns = true;
-    result.T_map_base = T_map_base_;
-    return result;
+}
+
+bool FollowerMapper::hasReturnInRange(const Scan& scan) {
+  return std::any_of(scan.ranges_m.begin(), scan.ranges_m.end(), [&](float range) {
+    return std::isfinite(range) && range >= scan.range_min_m && range <= scan.range_max_m;
+  });
+}
+
+std::vector<std::uint8_t> FollowerMapper::filterReturns(const Scan& scan, ScanResult& result) {
+  if (!config_.filter_scans) return {};
+  const auto start = std::chrono::steady_clock::now();
+  ScanFilterResult filtered = filterScan(scan, config_.scan_filter);
+  addElapsedMs(start, result.times.filter_ms);
+  result.filtered = filtered.isolated + filtered.cluster + filtered.mixed_pixel + filtered.thinned;
+  return std::move(filtered.keep);
+}
+
+void FollowerMapper::registerOnSlope(const SyncedScan& input,
+                                     const std::vector<std::uint8_t>& keep, ScanResult& result) {
+  // On a constant slope the scan plane slides along itself: scans of one ramp agree with each
+  // other, so they are matched against a map of that ramp alone.
+  if (!last_map_is_ramp_) {
+    ramp_map_ = PointMap2d(config_.map_voxel_m);
+    ramp_attitude_ = input.attitude;
   }
-  // Spurious returns (isolated, mixed pixels, small clusters) go before matching and mapping.
-  std::vector<std::uint8_t> keep;
-  if (config_.filter_scans) {
-    const auto start = std::chrono::steady_clock::now();
-    ScanFilterResult filtered = filterScan(input.scan, config_.scan_filter);
-    addElapsedMs(start, result.times.filter_ms);
-    result.filtered = filtered.isolated + filtered.cluster + filtered.mixed_pixel + filtered.thinned;
-    keep = std::move(filtered.keep);
-  }
+  last_map_is_ramp_ = true;
+  registerScan(input, keep, ramp_map_, true, result);
+}
+
+void FollowerMapper::bridgeRampEnd(const SyncedScan& input,
+                                   const std::vector<std::uint8_t>& keep, ScanResult& result) {
+  // At the foot and the top of a ramp the scan plane tilts from scan to scan; walls still line
+  // up with the map used last (only floor returns do not), so the pose is held to that map,
+  // without adding to it, while the tilt is close to the map's own: further off, the scan
+  // plane cuts the floor.
+  if (!config_.bridge_ramp_ends) return;
+  const Attitude& map_attitude = last_map_is_ramp_ ? ramp_attitude_ : Attitude{};
+  const double tilt_difference =
+      std::max(std::abs(input.attitude.roll_rad - map_attitude.roll_rad),
+               std::abs(input.attitude.pitch_rad - map_attitude.pitch_rad));
+  if (tilt_difference > config_.bridge_max_tilt_difference_deg * kDegToRad) return;
   PointMap2d& last_map = last_map_is_ramp_ ? ramp_map_ : point_maps_.at(last_level_);
-  if (step == LevelStep::kTilted && onSteadySlope(input.attitude, previous_attitude)) {
-    // On a constant slope the scan plane slides along itself: scans of one ramp agree with
-    // each other, so they are matched against a map of that ramp alone.
-    if (!last_map_is_ramp_) {
-      ramp_map_ = PointMap2d(config_.map_voxel_m);
-      ramp_attitude_ = input.attitude;
-    }
-    last_map_is_ramp_ = true;
-    registerScan(input, keep, ramp_map_, true, result);
-  } else if (step == LevelStep::kTilted || step == LevelStep::kSettling) {
-    // At the foot and the top of a ramp the scan plane tilts from scan to scan; walls still
-    // line up with the last map (only floor returns do not), so the pose is held to it there,
-    // without adding to it.
-    // Further from the map's own tilt, the scan plane cuts the floor: no match then.
-    const Attitude& map_attitude = last_map_is_ramp_ ? ramp_attitude_ : Attitude{};
-    const double tilt_difference =
-        std::max(std::abs(input.attitude.roll_rad - map_attitude.roll_rad),
-                 std::abs(input.attitude.pitch_rad - map_attitude.pitch_rad));
-    if (config_.bridge_ramp_ends &&
-        tilt_difference <= config_.bridge_max_tilt_difference_deg * kDegToRad) {
-      registerScan(input, keep, last_map, false, result);
-    }
-  } else {
-    // A new level's map is anchored where the ramp map puts the robot.
-    if (step == LevelStep::kEnteredNewLevel && config_.bridge_ramp_ends && !last_map_is_ramp_) {
-      registerScan(input, keep, last_map, false, result);
-    }
-    last_map_is_ramp_ = false;
-    last_level_ = level_;
-    // 3. Correct with the scan match and 4. merge the new points into M^i; 5. update OM_B.
-    registerScan(input, keep, point_maps_.at(level_), true, result);
-    const auto start = std::chrono::steady_clock::now();
-    insertScan(input.scan, keep);
-    addElapsedMs(start, result.times.grid_ms);
-    result.inserted = true;
-  }
-  result.T_map_base = T_map_base_;
-  return result;
+  registerScan(input, keep, last_map, false, result);
+}
+
+void FollowerMapper::mapOnLevel(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
+                                ScanResult& result) {
+  last_map_is_ramp_ = false;
+  last_level_ = level_;
+  registerScan(input, keep, point_maps_.at(level_), true, result);
+  const auto start = std::chrono::steady_clock::now();
+  insertScan(input.scan, keep);
+  addElapsedMs(start, result.times.grid_ms);
+  result.inserted = true;
 }
 
 bool FollowerMapper::onSteadySlope(const Attitude& attitude, const Attitude& previous) const {

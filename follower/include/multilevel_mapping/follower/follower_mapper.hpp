@@ -67,11 +67,11 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
 
 /// What one scan did.
 struct ScanResult {
-  Pose3 T_map_base;       ///< the estimate at the scan stamp, in the follower's own map frame
-  LevelId level;          ///< the level the robot is on (the last one while on a ramp)
-  bool inserted;          ///< false while tilted on a ramp or settling after it
-  bool new_level;         ///< this scan opened a new level
-  bool matched = false;   ///< the scan was registered to the level's map
+  Pose3 T_map_base = Pose3::Identity();  ///< the estimate at the scan stamp, in the map frame
+  LevelId level = 0;      ///< the level the robot is on (the last one while on a ramp)
+  bool inserted = false;  ///< false while tilted on a ramp or settling after it
+  bool new_level = false; ///< this scan opened a new level
+  bool matched = false;   ///< the scan was registered to a map (the level's, or the ramp's)
   MatchResult match;      ///< the registration, when one was tried
   std::size_t points_added = 0;  ///< returns merged into the level's point map
   std::size_t filtered = 0;      ///< returns the scan filter removed
@@ -105,7 +105,16 @@ class FollowerMapper {
   const FollowerMapperConfig& config() const { return config_; }
 
  private:
+  void predict(const SyncedScan& input);
   Pose2 integrateOdometry(const SyncedScan& input);
+  static bool hasReturnInRange(const Scan& scan);
+  std::vector<std::uint8_t> filterReturns(const Scan& scan, ScanResult& result);
+  void registerOnSlope(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
+                       ScanResult& result);
+  void bridgeRampEnd(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
+                     ScanResult& result);
+  void mapOnLevel(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
+                  ScanResult& result);
   bool onSteadySlope(const Attitude& attitude, const Attitude& previous) const;
   void registerScan(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
                     PointMap2d& map, bool merge, ScanResult& result);
