@@ -104,6 +104,18 @@ TEST(ScanSynchronizer, WithoutAnyImuScansAreDroppedAndCountedNotQueued) {
   EXPECT_EQ(sync.droppedWithoutOdometry(), 0u);
 }
 
+TEST(ScanShape, FewerRangesThanAnnouncedOrABadIncrementIsAProblem) {
+  const double step = M_PI / 360.0;
+  EXPECT_FALSE(scanShapeProblem(-M_PI, -M_PI + 719 * step, step, 720));  // angle_max: last beam
+  EXPECT_FALSE(scanShapeProblem(-M_PI, M_PI, step, 720));               // angle_max: sweep end
+  const auto lost = scanShapeProblem(-M_PI, -M_PI + 719 * step, step, 700);
+  ASSERT_TRUE(lost.has_value());
+  EXPECT_NE(lost->find("700 ranges"), std::string::npos);
+  EXPECT_NE(lost->find("720"), std::string::npos);
+  EXPECT_TRUE(scanShapeProblem(0.0, 1.0, 0.0, 10));
+  EXPECT_TRUE(scanShapeProblem(0.0, 1.0, std::numeric_limits<double>::quiet_NaN(), 10));
+}
+
 TEST(GyroYawIntegrator, IntegratesTheWorldYawRateAndIgnoresOlderSamples) {
   GyroYawIntegrator gyro;
   EXPECT_DOUBLE_EQ(gyro.add(0.0, Vector3(0, 0, 0.5), 0.0, 0.0), 0.0);  // the first sample starts

@@ -80,16 +80,10 @@ class FollowerNode {
       acknowledge(msg->header.stamp);  // consumed, if unused: lockstep goes on
       return;
     }
-    // A scan with fewer ranges than its angles announce has lost beams somewhere: no bearing
-    // can be trusted. One beam either way is the usual disagreement between drivers about
-    // whether angle_max is the last beam's angle or the end of the sweep.
-    const double announced = std::round((msg->angle_max - msg->angle_min) / msg->angle_increment) + 1.0;
-    if (!(msg->angle_increment != 0.0f) || !std::isfinite(announced) ||
-        std::abs(static_cast<double>(msg->ranges.size()) - announced) > 1.0) {
-      ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s has %zu ranges, but its angles announce %.0f: "
-                        "skipped (check the driver's angle_min/angle_max/angle_increment)",
-                        config_.robot_id.c_str(), msg->header.stamp.toSec(), msg->ranges.size(),
-                        announced);
+    if (const auto problem = scanShapeProblem(msg->angle_min, msg->angle_max,
+                                              msg->angle_increment, msg->ranges.size())) {
+      ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s skipped: %s (check the driver)",
+                        config_.robot_id.c_str(), msg->header.stamp.toSec(), problem->c_str());
       acknowledge(msg->header.stamp);
       return;
     }

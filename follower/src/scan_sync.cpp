@@ -42,6 +42,19 @@ bool ScanSynchronizer::addScan(Scan scan) {
   return true;
 }
 
+std::optional<std::string> scanShapeProblem(double angle_min_rad, double angle_max_rad,
+                                            double angle_increment_rad, std::size_t ranges) {
+  if (!std::isfinite(angle_increment_rad) || angle_increment_rad == 0.0) {
+    return "angle_increment " + std::to_string(angle_increment_rad) + " is not a usable step";
+  }
+  const double announced = std::round((angle_max_rad - angle_min_rad) / angle_increment_rad) + 1.0;
+  if (!std::isfinite(announced) || std::abs(static_cast<double>(ranges) - announced) > 1.0) {
+    return std::to_string(ranges) + " ranges, but angle_min/angle_max/angle_increment announce " +
+           std::to_string(static_cast<long long>(announced));
+  }
+  return std::nullopt;
+}
+
 double GyroYawIntegrator::add(double stamp_s, const Vector3& angular_velocity_in_base_radps,
                               double roll_rad, double pitch_rad) {
   if (last_stamp_s_ && stamp_s > *last_stamp_s_) {

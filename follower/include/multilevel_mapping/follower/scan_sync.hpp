@@ -5,6 +5,7 @@
 
 #include <deque>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace mlm::follower {
@@ -27,6 +28,13 @@ struct Attitude {
   double pitch_rad = 0.0;
   std::optional<double> gyro_yaw_rad;
 };
+
+/// What is wrong with a scan's shape, if anything: a zero or non-finite angle increment, or a
+/// number of ranges that differs from what angle_min, angle_max and angle_increment announce by
+/// more than one (drivers disagree on whether angle_max is the last beam's angle or the end of
+/// the sweep). A scan with lost beams has no bearing that can be trusted.
+std::optional<std::string> scanShapeProblem(double angle_min_rad, double angle_max_rad,
+                                            double angle_increment_rad, std::size_t ranges);
 
 /// Integrates a gyro's heading: each sample's angular velocity (in base_link) is turned into the
 /// rate of the world-frame yaw at the sample's roll and pitch and counted over the time since
