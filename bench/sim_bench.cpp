@@ -117,7 +117,7 @@ void FollowerScan_ours(benchmark::State& state) {
     input.scan.ranges_m = frame.scan->ranges_m;
     input.T_odom_base = frame.T_odom_base;
     const mlm::Vector3 rpy = mlm::rollPitchYawOf(frame.T_world_base);
-    input.attitude = {rpy.x(), rpy.y()};
+    input.attitude = {rpy.x(), rpy.y(), std::nullopt};  // wheels turn: no gyro in this bench
     benchmark::DoNotOptimize(mapper->processScan(input));
   }
   state.SetItemsProcessed(state.iterations());
