@@ -2,7 +2,7 @@
 #include "multilevel_mapping/common/metrics.hpp"
 #include "multilevel_mapping/common/relations.hpp"
 #include "multilevel_mapping/follower/correlative_matcher.hpp"
-#include "multilevel_mapping/follower/pose_graph.hpp"
+#include "multilevel_mapping/follower/scan_graph.hpp"
 #include "benchdata.hpp"
 #include "test_helpers.hpp"
 
@@ -11,7 +11,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <deque>
 #include <map>
 #include <random>
 
@@ -280,199 +279,22 @@ Scan scanOf(const LaserRecord& record) {
   return scan;
 }
 
-// One scan of the log: points to match (voxel-subsampled) and every return (for targets).
-struct LogScan {
-  double stamp_s = 0.0;
-  Pose2 T_odom_base = Pose2::Identity();
-  std::vector<ScanPoint> points;
-  std::vector<ScanPoint> dense;
-};
-
-std::vector<LogScan> logScans(const LaserLog& log, const ScanPointsConfig& config) {
-  ScanPointsConfig dense_config = config;
-  dense_config.voxel_size_m = 0.0;
-  std::vector<LogScan> scans;
-  for (const LaserRecord& record : log.records) {
-    const Scan scan = scanOf(record);
-    scans.push_back({record.stamp_s, record.T_odom_base,
-                     scanToPoints(scan, Pose3::Identity(), Attitude{}, config),
-                     scanToPoints(scan, Pose3::Identity(), Attitude{}, dense_config)});
-  }
-  return scans;
-}
-
-// Scans [first, last) placed at their poses, in the map frame: contours for the correlative
-// matcher, points with normals for ICP.
-ScanTarget targetOf(const std::vector<LogScan>& scans, const std::vector<Pose2>& T_map_base,
-                    std::size_t first, std::size_t last) {
-  ScanTarget target;
-  for (std::size_t i = first; i < last; ++i) {
-    std::vector<Vector2> in_map;
-    for (const ScanPoint& point : scans[i].dense) {
-      in_map.push_back(T_map_base[i] * point.position);
-      if (!target.map.hasPointWithin(in_map.back(), 0.03)) {
-        target.map.add({in_map.back(), T_map_base[i].linear() * point.normal});
-      }
-    }
-    const std::vector<Vector2> dense = densifyContour(in_map, 0.5, 0.025);
-    target.contour.insert(target.contour.end(), dense.begin(), dense.end());
-  }
-  return target;
-}
-
-struct SlamSettings {
-  std::size_t target_scans = 10;                  // the last scans the next one is matched to
-  CorrelativeSearchWindow window{0.5, 0.5, 0.4};  // around the odometry prediction
-  CorrelativeMatcherConfig correlative;
-  ScanMatcherConfig icp;
-  bool correlative_on = true;  // false: ICP from the odometry guess
-  // Loop closures (0: none): every `loop_every` scans, old scans nearby are matched.
-  std::size_t loop_every = 0;
-  std::size_t loop_min_gap = 80;     // scans between the two ends
-  double loop_radius_m = 2.0;        // estimated distance between them
-  std::size_t loop_candidates = 3;   // per search, nearest first, 20 scans apart
-  std::size_t loop_target_half = 5;  // neighbours on each side in its target
-  CorrelativeSearchWindow loop_window{1.0, 1.0, 0.6};
-  double loop_min_score = 0.6;
-  double loop_max_runner_up = 0.9;  // of the score: above, ambiguous
-};
-
-struct SlamRun {
-  std::vector<Pose2> T_map_base;  // per scan (the laser: no mount in the JSON log)
-  std::vector<double> times_ms;   // per scan: targets, matches, graph
-  std::size_t correlative_misses = 0;
-  std::size_t icp_misses = 0;
-  std::size_t loops_tried = 0;
-  std::size_t loops_added = 0;
-  std::size_t loops_rejected = 0;  // by the pose graph's gate
-};
-
-// Correlative search around `prior`, then ICP from its lattice pose (or from the prior).
-Pose2 registerScan(const LogScan& scan, const ScanTarget& target, const Pose2& prior,
-                   const CorrelativeSearchWindow& window, const SlamSettings& settings,
-                   SlamRun& run) {
-  Pose2 start = prior;
-  if (settings.correlative_on) {
-    const auto coarse =
-        CorrelativeMatcher(target.contour, settings.correlative).match(scan.points, prior, window);
-    if (coarse) start = coarse->T_target_base;
-    run.correlative_misses += coarse ? 0 : 1;
-  }
-  const MatchResult fine = matchScan(scan.points, target.map, start, weakPrior(), settings.icp);
-  run.icp_misses += fine.ok() ? 0 : 1;
-  return fine.ok() ? fine.T_map_base : start;
-}
-
-// A loop edge from scan `from` (and its neighbours) to scan `to`, when the match is unambiguous.
-std::optional<PoseGraphEdge> loopEdge(const std::vector<LogScan>& scans,
-                                      const std::vector<Pose2>& T_map_base, std::size_t from,
-                                      std::size_t to, const SlamSettings& settings) {
-  const ScanTarget target =
-      targetOf(scans, T_map_base, from - std::min(from, settings.loop_target_half),
-               std::min(scans.size(), from + settings.loop_target_half + 1));
-  CorrelativeMatcherConfig config = settings.correlative;
-  config.min_score = settings.loop_min_score;
-  config.runner_up_exclusion_m = 0.3;
-  const auto coarse = CorrelativeMatcher(target.contour, config)
-                          .match(scans[to].points, T_map_base[to], settings.loop_window);
-  if (!coarse || coarse->runner_up_score > settings.loop_max_runner_up * coarse->score) {
-    return std::nullopt;
-  }
-  const MatchResult fine =
-      matchScan(scans[to].points, target.map, coarse->T_target_base, weakPrior(), settings.icp);
-  if (!fine.ok() || fine.degenerate) return std::nullopt;
-  PoseGraphEdge edge;
-  edge.from = static_cast<int>(from);
-  edge.to = static_cast<int>(to);
-  edge.T_from_to = T_map_base[from].inverse() * fine.T_map_base;
-  edge.information =
-      Eigen::Vector3d(1.0 / (0.05 * 0.05), 1.0 / (0.05 * 0.05), 1.0 / (0.01 * 0.01)).asDiagonal();
-  edge.kind = EdgeKind::kLoop;
-  return edge;
-}
-
-// Old scans within loop_radius_m of scan `to`, nearest first, at least 20 scans apart.
-std::vector<std::size_t> loopCandidates(const std::vector<Pose2>& T_map_base, std::size_t to,
-                                        const SlamSettings& settings) {
-  std::vector<std::pair<double, std::size_t>> near;
-  for (std::size_t i = 0; i + settings.loop_min_gap <= to; ++i) {
-    const double distance = (T_map_base[i].translation() - T_map_base[to].translation()).norm();
-    if (distance < settings.loop_radius_m) near.emplace_back(distance, i);
-  }
-  std::sort(near.begin(), near.end());
-  std::vector<std::size_t> chosen;
-  for (const auto& [distance, i] : near) {
-    const bool apart = std::all_of(chosen.begin(), chosen.end(), [&](std::size_t c) {
-      return std::max(c, i) - std::min(c, i) >= 20;
-    });
-    if (apart) chosen.push_back(i);
-    if (chosen.size() == settings.loop_candidates) break;
-  }
-  return chosen;
-}
-
-// Each scan is registered, from the raw-odometry increment, to the last scans placed before it;
-// with loops on, a pose graph of these increments and the loop edges is optimised as loops come.
-SlamRun runSlam(const std::vector<LogScan>& scans, const SlamSettings& settings) {
-  const Eigen::Matrix3d odometry_information =
-      Eigen::Vector3d(1.0 / (0.02 * 0.02), 1.0 / (0.02 * 0.02), 1.0 / (0.005 * 0.005)).asDiagonal();
-  SlamRun run;
-  PoseGraph2d graph;
-  for (std::size_t i = 0; i < scans.size(); ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    Pose2 T_map_base = Pose2::Identity();
-    if (i > 0) {
-      const Pose2 prior =
-          run.T_map_base[i - 1] * scans[i - 1].T_odom_base.inverse() * scans[i].T_odom_base;
-      const ScanTarget target =
-          targetOf(scans, run.T_map_base, i - std::min(i, settings.target_scans), i);
-      T_map_base = registerScan(scans[i], target, prior, settings.window, settings, run);
-    }
-    run.T_map_base.push_back(T_map_base);
-    graph.addNode(T_map_base);
-    if (i > 0) {
-      graph.addEdge({static_cast<int>(i - 1), static_cast<int>(i),
-                     run.T_map_base[i - 1].inverse() * T_map_base, odometry_information,
-                     EdgeKind::kOdometry});
-    }
-    if (settings.loop_every > 0 && i % settings.loop_every == 0) {
-      bool added = false;
-      for (const std::size_t from : loopCandidates(run.T_map_base, i, settings)) {
-        ++run.loops_tried;
-        if (const auto edge = loopEdge(scans, run.T_map_base, from, i, settings)) {
-          graph.addEdge(*edge);
-          added = true;
-          ++run.loops_added;
-        }
-      }
-      if (added) {
-        const PoseGraphSummary summary = graph.optimize(PoseGraphConfig{});
-        run.loops_rejected = summary.loops_rejected;
-        run.T_map_base = graph.poses();
-      }
-    }
-    run.times_ms.push_back(millisecondsSince(start));
-  }
-  return run;
-}
-
-Trajectory trajectoryOf(const std::vector<LogScan>& scans, const std::vector<Pose2>& T_map_base) {
+Trajectory trajectoryOf(const std::vector<StampedPose2>& poses) {
   Trajectory trajectory;
-  for (std::size_t i = 0; i < scans.size(); ++i) {
-    const Pose2& pose = T_map_base[i];
+  for (const StampedPose2& pose : poses) {
+    const Pose2& T = pose.T_map_base;
     trajectory.push_back(
-        {scans[i].stamp_s, makePose3(Vector3(pose.translation().x(), pose.translation().y(), 0.0),
-                                     0.0, 0.0, yawOf(pose))});
+        {pose.stamp_s,
+         makePose3(Vector3(T.translation().x(), T.translation().y(), 0.0), 0.0, 0.0, yawOf(T))});
   }
   return trajectory;
 }
 
 // Relations between scans at most `max_gap` scans apart (or, with `far`, further apart).
 std::vector<Relation> relationsByGap(const std::vector<Relation>& relations,
-                                     const std::vector<LogScan>& scans, std::size_t max_gap,
-                                     bool far) {
+                                     const Trajectory& trajectory, std::size_t max_gap, bool far) {
   std::map<double, std::size_t> index_of;
-  for (std::size_t i = 0; i < scans.size(); ++i) index_of[scans[i].stamp_s] = i;
+  for (std::size_t i = 0; i < trajectory.size(); ++i) index_of[trajectory[i].stamp_s] = i;
   std::vector<Relation> kept;
   for (const Relation& relation : relations) {
     const auto a = index_of.find(relation.stamp1_s);
@@ -484,79 +306,56 @@ std::vector<Relation> relationsByGap(const std::vector<Relation>& relations,
   return kept;
 }
 
-struct IntelScores {
-  RelationScore all, local, loops;
-};
-
-IntelScores scoreOnIntel(const std::vector<Relation>& relations, const std::vector<LogScan>& scans,
-                         const std::vector<Pose2>& T_map_base) {
-  const Trajectory trajectory = trajectoryOf(scans, T_map_base);
-  return {scoreRelations(relations, trajectory),
-          scoreRelations(relationsByGap(relations, scans, 10, false), trajectory),
-          scoreRelations(relationsByGap(relations, scans, 10, true), trajectory)};
-}
-
-void printRun(const char* name, const IntelScores& scores, const SlamRun& run) {
-  const SummaryStats times = *summarize(run.times_ms);
-  std::printf(
-      "%s: %zu relations %.4f +- %.4f m, %.3f +- %.3f deg; %zu local (<= 10 scans apart) "
-      "%.4f m, %.3f deg; %zu loop %.4f m, %.3f deg; per scan median %.2f ms, p99 %.2f ms; "
-      "correlative misses %zu, ICP misses %zu; loops tried %zu, added %zu, rejected %zu\n",
-      name, scores.all.scored, scores.all.translation_m->mean, scores.all.translation_m->std,
-      scores.all.rotation_deg->mean, scores.all.rotation_deg->std, scores.local.scored,
-      scores.local.translation_m->mean, scores.local.rotation_deg->mean, scores.loops.scored,
-      scores.loops.translation_m->mean, scores.loops.rotation_deg->mean, times.median, times.p99,
-      run.correlative_misses, run.icp_misses, run.loops_tried, run.loops_added, run.loops_rejected);
-}
-
-struct IntelData {
-  std::vector<LogScan> scans;
-  std::vector<Relation> relations;
-};
-
-std::optional<IntelData> intelData() {
-  const auto data = test::benchdataDir();
-  if (!data) return std::nullopt;
-  const LaserLog log = readLaserLog(*data + "/carmen_json_xiaofeng419/intel_gfs.json");
-  return IntelData{logScans(log, sparseScanPoints()),
-                   readRelations(*data + "/kuemmerle_relations/intel.relations")};
-}
-
 // On the 90 relations both of whose scans are in the log, GMapping scores 0.037 m (0.035 m on
 // the 69 between scans at most 10 apart, 0.044 m on the 21 between scans 84-513 apart), raw
-// odometry 3.2 m. Chained matching holds the local ones; the others measure its drift.
+// odometry 3.2 m. Chained matching (ScanGraphSlam without loops: each scan registered to the 10
+// before it, from the raw-odometry increment) holds the local ones; the others measure its
+// drift. Starting ICP from the odometry where the correlative match is ambiguous (the default)
+// drifts more without loops, but it is what scores best with them: scan_graph_test.
 TEST(CorrelativeMatcherBenchdata, IntelChainedScanToScan) {
-  const auto intel = intelData();
-  if (!intel) GTEST_SKIP() << test::kBenchdataAbsent;
-  SlamSettings icp_only;
-  icp_only.correlative_on = false;
-  for (const SlamSettings& settings : {SlamSettings{}, icp_only}) {
-    const SlamRun run = runSlam(intel->scans, settings);
-    const IntelScores scores = scoreOnIntel(intel->relations, intel->scans, run.T_map_base);
-    ASSERT_EQ(scores.all.scored, 90u);
-    ASSERT_EQ(scores.local.scored, 69u);
-    printRun(settings.correlative_on ? "Intel, correlative + ICP" : "Intel, ICP only", scores, run);
-    if (!settings.correlative_on) continue;
-    EXPECT_LT(scores.local.translation_m->mean, 0.025);  // measured 0.014 m (ICP only: 0.020 m)
-    EXPECT_LT(scores.local.rotation_deg->mean, 0.3);     // 0.20 deg
-    EXPECT_LT(scores.all.translation_m->mean, 0.4);      // 0.10-0.14 m: drift on the loop relations
+  const auto data = test::benchdataDir();
+  if (!data) GTEST_SKIP() << test::kBenchdataAbsent;
+  const LaserLog log = readLaserLog(*data + "/carmen_json_xiaofeng419/intel_gfs.json");
+  const std::vector<Relation> relations =
+      readRelations(*data + "/kuemmerle_relations/intel.relations");
+  ScanGraphConfig with_runner_up_check;
+  with_runner_up_check.loop_every = 0;
+  ScanGraphConfig correlative_and_icp = with_runner_up_check;
+  correlative_and_icp.chain_max_runner_up = 1.0;
+  ScanGraphConfig icp_only = with_runner_up_check;
+  icp_only.chain_correlative = false;
+  for (const ScanGraphConfig& config : {correlative_and_icp, with_runner_up_check, icp_only}) {
+    ScanGraphSlam slam(config);
+    for (const LaserRecord& record : log.records) slam.addScan(scanOf(record), record.T_odom_base);
+    const Trajectory trajectory = trajectoryOf(slam.poses());
+    const RelationScore all = scoreRelations(relations, trajectory);
+    const RelationScore local =
+        scoreRelations(relationsByGap(relations, trajectory, 10, false), trajectory);
+    const RelationScore loops =
+        scoreRelations(relationsByGap(relations, trajectory, 10, true), trajectory);
+    ASSERT_EQ(all.scored, 90u);
+    ASSERT_EQ(local.scored, 69u);
+    const ScanGraphSummary& summary = slam.summary();
+    const SummaryStats times = *summarize(summary.time_per_scan_ms);
+    std::printf(
+        "Intel, %s: 90 relations %.4f +- %.4f m, %.3f +- %.3f deg; 69 local (<= 10 scans apart) "
+        "%.4f m, %.3f deg; 21 loop %.4f m, %.3f deg; per scan median %.2f ms, p99 %.2f ms; "
+        "correlative misses %zu, ambiguous %zu, ICP misses %zu\n",
+        !config.chain_correlative         ? "ICP only"
+        : config.chain_max_runner_up < 1.0 ? "correlative (runner-up checked) + ICP"
+                                           : "correlative + ICP",
+        all.translation_m->mean,
+        all.translation_m->std, all.rotation_deg->mean, all.rotation_deg->std,
+        local.translation_m->mean, local.rotation_deg->mean, loops.translation_m->mean,
+        loops.rotation_deg->mean, times.median, times.p99, summary.correlative_misses,
+        summary.chain_ambiguous, summary.icp_misses);
+    if (!config.chain_correlative) continue;
+    // Measured 0.014-0.015 m, 0.20 deg (ICP only: 0.020 m); overall 0.10 m (0.18 m with the
+    // runner-up check): the drift on the loop relations.
+    EXPECT_LT(local.translation_m->mean, 0.025);
+    EXPECT_LT(local.rotation_deg->mean, 0.3);
+    EXPECT_LT(all.translation_m->mean, 0.4);
   }
-}
-
-// The same chain with loop closures: every 3 scans, up to 3 scans at least 80 before and within
-// 2 m are matched (+-1 m, +-0.6 rad), and a pose graph of the increments and loops optimised.
-TEST(CorrelativeMatcherBenchdata, IntelWithLoopClosures) {
-  const auto intel = intelData();
-  if (!intel) GTEST_SKIP() << test::kBenchdataAbsent;
-  SlamSettings settings;
-  settings.loop_every = 3;
-  const SlamRun run = runSlam(intel->scans, settings);
-  const IntelScores scores = scoreOnIntel(intel->relations, intel->scans, run.T_map_base);
-  ASSERT_EQ(scores.all.scored, 90u);
-  printRun("Intel, correlative + ICP + loops", scores, run);
-  EXPECT_GT(run.loops_added, 50u);                  // measured 124-126
-  EXPECT_LT(scores.all.translation_m->mean, 0.05);  // 0.016-0.020 m; up to 0.036 nearby
-  EXPECT_LT(scores.all.rotation_deg->mean, 0.4);    // 0.24-0.25 deg
 }
 
 TEST(CorrelativeMatcherConfig, RejectsUnknownKeysAndBadValues) {

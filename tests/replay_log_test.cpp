@@ -1,4 +1,5 @@
-// mlm_replay_log end to end on a small CARMEN log: a robot driving down a corridor 2 m wide.
+// mlm_replay_log end to end on a small CARMEN log: a robot driving down a corridor 2 m wide, in
+// both modes (the graph SLAM, --mapper).
 #include "multilevel_mapping/common/map_io.hpp"
 #include "multilevel_mapping/common/trajectory.hpp"
 #include "multilevel_mapping/common/types.hpp"
@@ -16,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mlm {
@@ -111,9 +113,14 @@ class ReplayLogTest : public ::testing::Test {
   fs::path dir_;
 };
 
-TEST_F(ReplayLogTest, WritesTrajectoryMapAndReportThatLoadBack) {
+// The mode's option ("" or "--mapper") and what report.json calls it.
+using Mode = std::pair<std::string, std::string>;
+class ReplayLogModeTest : public ReplayLogTest, public ::testing::WithParamInterface<Mode> {};
+
+TEST_P(ReplayLogModeTest, WritesTrajectoryMapAndReportThatLoadBack) {
+  const auto& [option, mode] = GetParam();
   const std::string out = path("out");
-  ASSERT_EQ(runTool("--log " + path("corridor.log") + " --relations " +
+  ASSERT_EQ(runTool(option + " --log " + path("corridor.log") + " --relations " +
                     path("corridor.relations") + " --output " + out),
             0)
       << toolOutput();
@@ -136,6 +143,7 @@ TEST_F(ReplayLogTest, WritesTrajectoryMapAndReportThatLoadBack) {
 
   std::ifstream report_file(out + "/report.json");
   const nlohmann::json report = nlohmann::json::parse(report_file);
+  EXPECT_EQ(report["mode"], mode);
   EXPECT_EQ(report["scans"], kScans);
   EXPECT_NEAR(report["T_base_lidar"]["x_m"].get<double>(), kLaserAheadM, 1e-9);
   EXPECT_TRUE(report["T_base_lidar"]["from_log"].get<bool>());
@@ -146,22 +154,32 @@ TEST_F(ReplayLogTest, WritesTrajectoryMapAndReportThatLoadBack) {
   EXPECT_LT(report["relations"]["translation_m"]["mean"].get<double>(), 0.01);
   EXPECT_LT(report["relations"]["rotation_deg"]["mean"].get<double>(), 0.2);
   EXPECT_GT(report["timings_ms"]["process_scan"]["p99"].get<double>(), 0.0);
+  EXPECT_EQ(report["grid"]["occupied_cells"], occupied);
+  EXPECT_EQ(report.contains("scan_graph"), mode == "scan_graph");
 }
 
-TEST_F(ReplayLogTest, MaxScansAndTheShippedConfigAreHonoured) {
-  const std::string out = path("out5");
-  ASSERT_EQ(runTool("--log " + path("corridor.log") + " --max-scans 5 --config " +
-                    std::string(MLM_SOURCE_DIR) + "/config/follower.yaml --output " + out),
-            0)
-      << toolOutput();
-  EXPECT_EQ(readTum(out + "/trajectory.tum").size(), 5u);
+INSTANTIATE_TEST_SUITE_P(Modes, ReplayLogModeTest,
+                         ::testing::Values(Mode{"", "scan_graph"}, Mode{"--mapper", "mapper"}));
+
+TEST_F(ReplayLogTest, MaxScansAndTheShippedConfigsAreHonoured) {
+  const std::string source = MLM_SOURCE_DIR;
+  for (const std::string& arguments :
+       {" --config " + source + "/config/replay_log.yaml",
+        " --mapper --config " + source + "/config/follower.yaml"}) {
+    const std::string out = path("out5");
+    ASSERT_EQ(runTool("--log " + path("corridor.log") + " --max-scans 5" + arguments +
+                      " --output " + out),
+              0)
+        << arguments << "\n" << toolOutput();
+    EXPECT_EQ(readTum(out + "/trajectory.tum").size(), 5u) << arguments;
+  }
 }
 
 TEST_F(ReplayLogTest, BadArgumentsGiveUsageAndExitCode2) {
   const std::string log = "--log " + path("corridor.log");
   for (const std::string& arguments : std::vector<std::string>{
            "", "--relations x.relations", log + " --bogus 1", log + " --max-scans 0",
-           log + " --max-scans ten", log + " --stamp-tolerance -1", "--log"}) {
+           log + " --max-scans ten", log + " --stamp-tolerance -1", "--log", "--mapper"}) {
     EXPECT_EQ(runTool(arguments), 2) << arguments;
     EXPECT_NE(toolOutput().find("usage: mlm_replay_log"), std::string::npos) << toolOutput();
   }
@@ -170,11 +188,23 @@ TEST_F(ReplayLogTest, BadArgumentsGiveUsageAndExitCode2) {
 TEST_F(ReplayLogTest, BadInputGivesExitCode1AndNamesTheFile) {
   EXPECT_EQ(runTool("--log " + path("none.log") + " --output " + path("o")), 1);
   EXPECT_NE(toolOutput().find(path("none.log")), std::string::npos) << toolOutput();
+  // Each mode reads its own config: a key of the other's is unknown.
   std::ofstream(path("bad.yaml")) << "mapper: {resolution: 0.1}\n";
-  EXPECT_EQ(runTool("--log " + path("corridor.log") + " --config " + path("bad.yaml") +
+  EXPECT_EQ(runTool("--mapper --log " + path("corridor.log") + " --config " + path("bad.yaml") +
                     " --output " + path("o")),
             1);
   EXPECT_NE(toolOutput().find("resolution: unknown key"), std::string::npos) << toolOutput();
+  EXPECT_EQ(runTool("--log " + path("corridor.log") + " --config " + path("bad.yaml") +
+                    " --output " + path("o")),
+            1);
+  EXPECT_NE(toolOutput().find("mapper: unknown key"), std::string::npos) << toolOutput();
+  std::ofstream(path("bad_graph.yaml")) << "scan_graph: {target_scan: 3}\n";
+  EXPECT_EQ(runTool("--log " + path("corridor.log") + " --config " + path("bad_graph.yaml") +
+                    " --output " + path("o")),
+            1);
+  EXPECT_NE(toolOutput().find("bad_graph.yaml: scan_graph: target_scan: unknown key"),
+            std::string::npos)
+      << toolOutput();
 }
 
 }  // namespace

@@ -1,12 +1,14 @@
 // mlm_replay_log: runs a recorded 2D laser log through the follower core offline.
-//   mlm_replay_log --log FILE [--relations FILE] [--output DIR] [--config follower.yaml]
+//   mlm_replay_log --log FILE [--relations FILE] [--output DIR] [--mapper] [--config FILE]
 //                  [--max-scans N] [--stamp-offset S] [--stamp-tolerance S]
-// Logs: CARMEN (.log, .clf, gzipped or not) and xiaofeng419 JSON (.json). Each scan goes to
-// FollowerMapper with the logged odometry as T_odom_base, a level attitude, and the laser mount
-// the log gives (identity otherwise). Writes DIR/trajectory.tum (T_map_base per scan),
-// DIR/map.pgm + DIR/map.yaml (the level-0 grid), DIR/report.json, and prints a summary; with
-// --relations also the Kuemmerle relation error of the laser poses. Exit 2 on bad arguments,
-// 1 on bad input.
+// Logs: CARMEN (.log, .clf, gzipped or not) and xiaofeng419 JSON (.json). By default the scans go
+// to ScanGraphSlam (scan-to-scan matching from the logged odometry, loop closures, pose graph),
+// and the map is every scan ray cast at its optimised pose; config/replay_log.yaml. With
+// --mapper they go to FollowerMapper (scan-to-map ICP, as follower_node) with a level attitude;
+// the mapper: section of a follower_node config. Either way with the laser mount the log gives
+// (identity otherwise). Writes DIR/trajectory.tum (T_map_base per scan), DIR/map.pgm +
+// DIR/map.yaml, DIR/report.json, and prints a summary; with --relations also the Kuemmerle
+// relation error of the laser poses. Exit 2 on bad arguments, 1 on bad input.
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/laser_log.hpp"
@@ -16,6 +18,7 @@
 #include "multilevel_mapping/common/trajectory.hpp"
 #include "multilevel_mapping/follower/follower_mapper.hpp"
 #include "multilevel_mapping/follower/node_config.hpp"
+#include "multilevel_mapping/follower/scan_graph.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -37,15 +40,22 @@ namespace {
 namespace fs = std::filesystem;
 using mlm::follower::FollowerMapper;
 
+constexpr const char* kDefaultGraphConfig = MLM_SOURCE_DIR "/config/replay_log.yaml";
+
 constexpr const char* kUsage =
-    "usage: mlm_replay_log --log FILE [--relations FILE] [--output DIR] [--config follower.yaml]\n"
-    "                      [--max-scans N] [--stamp-offset S] [--stamp-tolerance S]\n"
+    "usage: mlm_replay_log --log FILE [--relations FILE] [--output DIR] [--mapper]\n"
+    "                      [--config FILE] [--max-scans N] [--stamp-offset S]\n"
+    "                      [--stamp-tolerance S]\n"
     "  --log FILE           CARMEN log (.log, .clf, .gz: FLASER, ROBOTLASER1, RAWLASER1 + ODOM)\n"
     "                       or xiaofeng419 JSON log (.json)\n"
     "  --relations FILE     Kuemmerle .relations file: score the laser poses on it\n"
     "  --output DIR         where the outputs go (default output/replay)\n"
-    "  --config FILE        follower_node parameters; the mapper: section is used (default:\n"
-    "                       the built-in defaults)\n"
+    "  --mapper             run FollowerMapper (scan-to-map ICP, as follower_node) instead of\n"
+    "                       the offline graph SLAM (ScanGraphSlam)\n"
+    "  --config FILE        graph SLAM: a replay_log.yaml (default: the package's\n"
+    "                       config/replay_log.yaml); --mapper: a follower_node config such as\n"
+    "                       config/follower.yaml, whose mapper: section is used (default: the\n"
+    "                       built-in defaults)\n"
     "  --max-scans N        replay only the first N scans\n"
     "  --stamp-offset S     [s] added to the log's stamps to reach the relation file's clock\n"
     "                       (intel-corrected.log.gz: 976052857.3373)\n"
@@ -64,7 +74,8 @@ struct Options {
   std::string log_path;
   std::string relations_path;      // empty: no scoring
   std::string output_dir = "output/replay";
-  std::string config_path;         // empty: defaults
+  bool mapper = false;             // FollowerMapper instead of ScanGraphSlam
+  std::string config_path;         // empty: the mode's default
   std::size_t max_scans = std::numeric_limits<std::size_t>::max();
   mlm::RelationMatching matching;
 };
@@ -86,6 +97,10 @@ std::optional<Options> parseArguments(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string option = argv[i];
     if (option == "--help" || option == "-h") return std::nullopt;
+    if (option == "--mapper") {
+      options.mapper = true;
+      continue;
+    }
     if (i + 1 >= argc) throw UsageError(option + ": a value is missing");
     const std::string value = argv[++i];
     if (option == "--log") {
@@ -110,7 +125,15 @@ std::optional<Options> parseArguments(int argc, char** argv) {
     }
   }
   if (options.log_path.empty()) throw UsageError("--log is required");
+  if (!options.mapper && options.config_path.empty()) options.config_path = kDefaultGraphConfig;
   return options;
+}
+
+mlm::follower::LogMappingConfig loadGraphConfig(const std::string& path) {
+  mlm::ConfigReader reader = mlm::ConfigReader::fromFile(path);
+  mlm::follower::LogMappingConfig config;
+  mlm::follower::loadLogMappingConfig(reader, config);
+  return config;
 }
 
 mlm::follower::FollowerMapperConfig loadMapperConfig(const std::string& path) {
@@ -160,9 +183,8 @@ mlm::Pose3 toPose3(const mlm::Pose2& pose) {
 }
 
 // REP 117 ranges: readings at or beyond range_max are "no return" (+inf), readings <= 0 invalid.
-mlm::follower::SyncedScan toSyncedScan(const mlm::LaserRecord& record) {
-  mlm::follower::SyncedScan synced;
-  mlm::follower::Scan& scan = synced.scan;
+mlm::follower::Scan toScan(const mlm::LaserRecord& record) {
+  mlm::follower::Scan scan;
   scan.stamp_s = record.stamp_s;
   scan.angle_min_rad = record.angle_min_rad;
   scan.angle_increment_rad = record.angle_increment_rad;
@@ -178,32 +200,68 @@ mlm::follower::SyncedScan toSyncedScan(const mlm::LaserRecord& record) {
       scan.ranges_m.push_back(range);
     }
   }
-  synced.T_odom_base = record.T_odom_base;
-  return synced;
+  return scan;
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+double millisecondsSince(std::chrono::steady_clock::time_point start) {
+  return 1e3 * secondsSince(start);
 }
 
 struct ReplayResult {
-  mlm::Trajectory base_poses;   // T_map_base per scan
-  mlm::Trajectory laser_poses;  // T_map_lidar per scan: what relations are measured on
-  std::vector<double> times_ms;  // processScan per scan
+  mlm::Trajectory base_poses;    // T_map_base per scan
+  mlm::Trajectory laser_poses;   // T_map_lidar per scan: what relations are measured on
+  std::vector<double> times_ms;  // processScan or addScan per scan
+  mlm::OccupancyGrid grid;       // FollowerMapper's level 0, or the scans at the graph's poses
+  double map_s = 0.0;            // ray casting that map after the graph SLAM
+  std::optional<mlm::follower::ScanGraphSummary> graph;  // graph SLAM only
 };
 
-ReplayResult replay(const mlm::LaserLog& log, std::size_t max_scans, FollowerMapper& mapper) {
+ReplayResult replayMapper(const mlm::LaserLog& log, std::size_t n,
+                          const mlm::follower::FollowerMapperConfig& config) {
+  FollowerMapper mapper(config);
   ReplayResult result;
-  const std::size_t n = std::min(max_scans, log.records.size());
-  result.base_poses.reserve(n);
-  result.laser_poses.reserve(n);
-  result.times_ms.reserve(n);
-  const mlm::Pose3 T_base_lidar = mapper.config().T_base_lidar;
+  const mlm::Pose3& T_base_lidar = config.T_base_lidar;
   for (std::size_t i = 0; i < n; ++i) {
-    const mlm::follower::SyncedScan synced = toSyncedScan(log.records[i]);
+    mlm::follower::SyncedScan synced;
+    synced.scan = toScan(log.records[i]);
+    synced.T_odom_base = log.records[i].T_odom_base;
     const auto start = std::chrono::steady_clock::now();
     const mlm::follower::ScanResult scan_result = mapper.processScan(synced);
-    const auto stop = std::chrono::steady_clock::now();
-    result.times_ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
+    result.times_ms.push_back(millisecondsSince(start));
     result.base_poses.push_back({synced.scan.stamp_s, scan_result.T_map_base});
     result.laser_poses.push_back({synced.scan.stamp_s, scan_result.T_map_base * T_base_lidar});
   }
+  result.grid = mapper.grids().at(0);
+  return result;
+}
+
+ReplayResult replayGraph(const mlm::LaserLog& log, std::size_t n,
+                         const mlm::follower::LogMappingConfig& config) {
+  mlm::follower::ScanGraphSlam slam(config.scan_graph);
+  ReplayResult result;
+  for (std::size_t i = 0; i < n; ++i) {
+    const mlm::follower::Scan scan = toScan(log.records[i]);
+    const auto start = std::chrono::steady_clock::now();
+    slam.addScan(scan, log.records[i].T_odom_base);
+    result.times_ms.push_back(millisecondsSince(start));
+  }
+  // The map once the last loop is in: every scan ray cast at its final pose.
+  const auto map_start = std::chrono::steady_clock::now();
+  const mlm::Pose2& T_base_lidar = config.scan_graph.T_base_lidar;
+  result.grid = mlm::OccupancyGrid(config.map.resolution_m, 0, 0, mlm::Pose2::Identity());
+  const std::vector<mlm::follower::StampedPose2> poses = slam.poses();
+  for (std::size_t i = 0; i < n; ++i) {
+    const mlm::Pose2 T_map_lidar = poses[i].T_map_base * T_base_lidar;
+    mlm::follower::insertScan(result.grid, toScan(log.records[i]), T_map_lidar, config.map);
+    result.base_poses.push_back({poses[i].stamp_s, toPose3(poses[i].T_map_base)});
+    result.laser_poses.push_back({poses[i].stamp_s, toPose3(T_map_lidar)});
+  }
+  result.map_s = secondsSince(map_start);
+  result.graph = slam.summary();
   return result;
 }
 
@@ -211,27 +269,54 @@ ReplayResult replay(const mlm::LaserLog& log, std::size_t max_scans, FollowerMap
 struct RunFigures {
   std::size_t scans = 0;
   double read_s = 0.0;    // reading the log
-  double replay_s = 0.0;  // all processScan calls and the loop around them
+  double replay_s = 0.0;  // all processScan / addScan calls and the loop around them
+  double map_s = 0.0;     // graph SLAM: ray casting the map
+  double total_s = 0.0;   // the whole run, up to writing report.json
   mlm::SummaryStats time_per_scan_ms;
   std::optional<mlm::Pose2> logged_mount;  // nullopt: identity, the log gives none
   std::optional<mlm::RelationScore> score;
+  std::optional<mlm::follower::ScanGraphSummary> graph;
+  std::size_t occupied_cells = 0;
 };
 
-double secondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+std::size_t occupiedCells(const mlm::OccupancyGrid& grid) {
+  std::size_t occupied = 0;
+  for (int row = 0; row < grid.height(); ++row) {
+    for (int col = 0; col < grid.width(); ++col) {
+      occupied += grid.state(mlm::CellIndex(col, row)) == mlm::CellState::kOccupied ? 1 : 0;
+    }
+  }
+  return occupied;
 }
 
-void printSummary(const Options& options, const mlm::LaserLog& log, const RunFigures& figures) {
+void printSummary(const Options& options, const mlm::LaserLog& log, const RunFigures& figures,
+                  const mlm::OccupancyGrid& grid) {
   const mlm::Pose2 mount = figures.logged_mount.value_or(mlm::Pose2::Identity());
   std::printf("mlm_replay_log: %s: %zu scans replayed of %zu (read in %.2f s; %zu out of time "
               "order in the file, %zu ODOM lines)\n",
               options.log_path.c_str(), figures.scans, log.records.size(), figures.read_s,
               log.reordered_records, log.odometry_messages);
+  std::printf("  %s, config %s\n", options.mapper ? "FollowerMapper" : "graph SLAM",
+              options.config_path.empty() ? "built-in defaults" : options.config_path.c_str());
   std::printf("  laser mount T_base_lidar: x %.3f m, y %.3f m, yaw %.4f rad (%s)\n",
               mount.translation().x(), mount.translation().y(), mlm::yawOf(mount),
               figures.logged_mount ? "from the log" : "none logged: identity");
-  std::printf("  time per scan: median %.3f ms, p99 %.3f ms (replay %.2f s)\n",
-              figures.time_per_scan_ms.median, figures.time_per_scan_ms.p99, figures.replay_s);
+  std::printf("  time per scan: median %.3f ms, p99 %.3f ms (replay %.2f s, map %.2f s, total "
+              "%.2f s)\n",
+              figures.time_per_scan_ms.median, figures.time_per_scan_ms.p99, figures.replay_s,
+              figures.map_s, figures.total_s);
+  if (figures.graph) {
+    const mlm::follower::ScanGraphSummary& g = *figures.graph;
+    std::printf("  chain: %zu correlative misses, %zu ambiguous, %zu ICP misses; loops: %zu tried, "
+                "%zu added, %zu rejected by the gate (refused: %zu ambiguous, %zu degenerate, %zu "
+                "unmatched); %zu optimisations\n",
+                g.correlative_misses, g.chain_ambiguous, g.icp_misses, g.loops_tried,
+                g.loops_added, g.loops_rejected, g.loops_ambiguous, g.loops_degenerate,
+                g.loops_unmatched, g.optimizations);
+  }
+  std::printf("  map: %d x %d cells of %.3f m (%.1f m x %.1f m), %zu occupied\n", grid.width(),
+              grid.height(), grid.resolution(), grid.width() * grid.resolution(),
+              grid.height() * grid.resolution(), figures.occupied_cells);
   if (figures.score) {
     const mlm::RelationScore& score = *figures.score;
     std::printf("  relation error (%s): %zu scored, %zu skipped\n", options.relations_path.c_str(),
@@ -252,13 +337,14 @@ nlohmann::ordered_json meanStdJson(const std::optional<mlm::MeanStd>& stats) {
 }
 
 nlohmann::ordered_json reportJson(const Options& options, const mlm::LaserLog& log,
-                                  const RunFigures& figures) {
+                                  const RunFigures& figures, const mlm::OccupancyGrid& grid) {
   using Json = nlohmann::ordered_json;
   const mlm::Pose2 mount = figures.logged_mount.value_or(mlm::Pose2::Identity());
   Json skipped = Json::object();
   for (const auto& [type, count] : log.skipped_messages) skipped[type] = count;
   Json report = {
       {"log", options.log_path},
+      {"mode", options.mapper ? "mapper" : "scan_graph"},
       {"config", options.config_path.empty() ? Json(nullptr) : Json(options.config_path)},
       {"scans", figures.scans},
       {"scans_in_log", log.records.size()},
@@ -272,11 +358,27 @@ nlohmann::ordered_json reportJson(const Options& options, const mlm::LaserLog& l
                         {"from_log", figures.logged_mount.has_value()}}},
       {"read_time_s", figures.read_s},
       {"wall_time_s", figures.replay_s},
+      {"map_time_s", figures.map_s},
+      {"total_time_s", figures.total_s},
       {"timings_ms",
        {{"process_scan",
          {{"median", figures.time_per_scan_ms.median}, {"p99", figures.time_per_scan_ms.p99}}}}},
+      {"grid", {{"width", grid.width()},
+                {"height", grid.height()},
+                {"resolution_m", grid.resolution()},
+                {"occupied_cells", figures.occupied_cells}}},
       {"outputs", {{"trajectory", "trajectory.tum"}, {"map", "map.yaml"}}},
   };
+  if (figures.graph) {
+    const mlm::follower::ScanGraphSummary& g = *figures.graph;
+    report["scan_graph"] = {
+        {"correlative_misses", g.correlative_misses}, {"chain_ambiguous", g.chain_ambiguous},
+        {"icp_misses", g.icp_misses},                 {"loops_tried", g.loops_tried},
+        {"loops_added", g.loops_added},               {"loops_rejected", g.loops_rejected},
+        {"loops_ambiguous", g.loops_ambiguous},       {"loops_degenerate", g.loops_degenerate},
+        {"loops_unmatched", g.loops_unmatched},       {"optimizations", g.optimizations},
+    };
+  }
   if (figures.score) {
     report["relations"] = {
         {"file", options.relations_path},
@@ -293,13 +395,20 @@ nlohmann::ordered_json reportJson(const Options& options, const mlm::LaserLog& l
 
 int run(int argc, char** argv) {
   // 1. Arguments, config, log and relations.
+  const auto run_start = std::chrono::steady_clock::now();
   const std::optional<Options> parsed = parseArguments(argc, argv);
   if (!parsed) {
     std::cout << kUsage;
     return 0;
   }
   const Options& options = *parsed;
-  mlm::follower::FollowerMapperConfig config = loadMapperConfig(options.config_path);
+  mlm::follower::LogMappingConfig graph_config;
+  mlm::follower::FollowerMapperConfig mapper_config;
+  if (options.mapper) {
+    mapper_config = loadMapperConfig(options.config_path);
+  } else {
+    graph_config = loadGraphConfig(options.config_path);
+  }
   RunFigures figures;
   const auto read_start = std::chrono::steady_clock::now();
   const mlm::LaserLog log = mlm::readLaserLog(options.log_path);
@@ -310,33 +419,39 @@ int run(int argc, char** argv) {
 
   // 2. The laser mount as the log gives it, then every scan through the core.
   figures.logged_mount = laserMount(log);
-  config.T_base_lidar = toPose3(figures.logged_mount.value_or(mlm::Pose2::Identity()));
-  FollowerMapper mapper(config);
+  const mlm::Pose2 T_base_lidar = figures.logged_mount.value_or(mlm::Pose2::Identity());
+  mapper_config.T_base_lidar = toPose3(T_base_lidar);
+  graph_config.scan_graph.T_base_lidar = T_base_lidar;
+  const std::size_t n = std::min(options.max_scans, log.records.size());
   const auto replay_start = std::chrono::steady_clock::now();
-  const ReplayResult result = replay(log, options.max_scans, mapper);
-  figures.replay_s = secondsSince(replay_start);
+  const ReplayResult result = options.mapper ? replayMapper(log, n, mapper_config)
+                                             : replayGraph(log, n, graph_config);
+  figures.replay_s = secondsSince(replay_start) - result.map_s;
+  figures.map_s = result.map_s;
   figures.scans = result.base_poses.size();
   figures.time_per_scan_ms = *mlm::summarize(result.times_ms);
+  figures.graph = result.graph;
 
-  // 3. Trajectory, level-0 map, relation error of the laser poses.
+  // 3. Trajectory, map, relation error of the laser poses.
   const fs::path dir = options.output_dir;
   fs::create_directories(dir);
   mlm::writeTum(result.base_poses, (dir / "trajectory.tum").string());
-  const mlm::OccupancyGrid& grid = mapper.grids().at(0);
-  if (grid.width() == 0 || grid.height() == 0) {
+  if (result.grid.width() == 0 || result.grid.height() == 0) {
     throw mlm::InputError(options.log_path + ": no scan had a valid reading: the map is empty");
   }
-  mlm::writeMap(grid, (dir / "map.yaml").string());
+  mlm::writeMap(result.grid, (dir / "map.yaml").string());
+  figures.occupied_cells = occupiedCells(result.grid);
   if (!options.relations_path.empty()) {
     figures.score = mlm::scoreRelations(relations, result.laser_poses, options.matching);
   }
 
   // 4. report.json and the summary.
+  figures.total_s = secondsSince(run_start);
   const fs::path report_path = dir / "report.json";
   std::ofstream report_file(report_path);
-  report_file << reportJson(options, log, figures).dump(2) << "\n";
+  report_file << reportJson(options, log, figures, result.grid).dump(2) << "\n";
   if (!report_file) throw mlm::InputError(report_path.string() + ": cannot write the file");
-  printSummary(options, log, figures);
+  printSummary(options, log, figures, result.grid);
   return 0;
 }
 

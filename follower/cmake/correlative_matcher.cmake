@@ -4,11 +4,12 @@
 add_library(mlm_correlative_matcher STATIC src/correlative_matcher.cpp)
 target_include_directories(mlm_correlative_matcher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_correlative_matcher PUBLIC mlm_follower_core)
+set_target_properties(mlm_correlative_matcher PROPERTIES POSITION_INDEPENDENT_CODE ON)  # shared libraries link it
 mlm_target_options(mlm_correlative_matcher)
 
-# Synthetic rooms, and the Intel lab log chained scan to scan when benchdata is there (mlm_logs,
-# from tools/, reads it).
-mlm_add_gtest(correlative_matcher_test mlm_correlative_matcher mlm_logs mlm_pose_graph yaml-cpp)
+# Synthetic rooms, and the Intel lab log chained scan to scan by mlm_scan_graph when benchdata is
+# there (mlm_logs, from tools/, reads it).
+mlm_add_gtest(correlative_matcher_test mlm_scan_graph mlm_logs yaml-cpp)
 
 # CorrelativeMatch/ours: 180-beam Intel scans against the 10 before them, scan-to-scan and
 # loop-closure windows; CorrelativeTarget/ours: building their grids.
