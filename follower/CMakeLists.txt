@@ -3,6 +3,7 @@ add_library(mlm_follower_core
   src/scan_sync.cpp
   src/point_map.cpp
   src/scan_matcher.cpp
+  src/grid_mapping.cpp
   src/follower_mapper.cpp
   src/node_config.cpp)
 target_include_directories(mlm_follower_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -318,41 +318,13 @@ FollowerMapper::LevelStep FollowerMapper::updateLevel(const Attitude& attitude) 
 }
 
 void FollowerMapper::insertScan(const Scan& scan, const std::vector<std::uint8_t>& keep) {
-  OccupancyGrid& grid = grids_.at(level_);
-  const Pose2 T_map_lidar = toPose2(T_map_base_ * config_.T_base_lidar);
-  const Vector2 sensor = T_map_lidar.translation();
-  const double hit_range = std::min(config_.max_hit_range_m, scan.range_max_m);
-
-  // Beams as (end point, is a hit), then grow the grid once to hold all of them.
-  std::vector<std::pair<Vector2, bool>> beams;
-  beams.reserve(scan.ranges_m.size());
-  for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
-    const double range = scan.ranges_m[i];
-    const double angle = scan.angle_min_rad + static_cast<double>(i) * scan.angle_increment_rad;
-    const Vector2 direction = T_map_lidar.linear() * Vector2(std::cos(angle), std::sin(angle));
-    if (std::isnan(range) || range < scan.range_min_m) continue;  // invalid or too close
-    if (!keep.empty() && std::isfinite(range) && !keep[i]) continue;  // filtered out
-    if (std::isinf(range)) {
-      if (config_.no_return_clear_range_m > 0.0) {
-        beams.emplace_back(sensor + config_.no_return_clear_range_m * direction, false);
-      }
-    } else if (range > hit_range) {
-      beams.emplace_back(sensor + hit_range * direction, false);
-    } else {
-      beams.emplace_back(sensor + range * direction, true);
-    }
-  }
-  if (beams.empty()) return;
-  Vector2 min_in_map = sensor;
-  Vector2 max_in_map = sensor;
-  for (const auto& beam : beams) {
-    min_in_map = min_in_map.cwiseMin(beam.first);
-    max_in_map = max_in_map.cwiseMax(beam.first);
-  }
-  // The grid frame has no rotation against the map frame: only the translation differs.
-  const Vector2 offset = grid.origin().translation();
-  grid.growToInclude(min_in_map - offset, max_in_map - offset, 2);
-  for (const auto& [end, is_hit] : beams) grid.insertBeam(sensor, end, is_hit, config_.log_odds);
+  GridMappingConfig grid_config;
+  grid_config.resolution_m = config_.resolution_m;
+  grid_config.max_hit_range_m = config_.max_hit_range_m;
+  grid_config.no_return_clear_range_m = config_.no_return_clear_range_m;
+  grid_config.log_odds = config_.log_odds;
+  follower::insertScan(grids_.at(level_), scan, toPose2(T_map_base_ * config_.T_base_lidar),
+                       grid_config, keep);
 }
 
 }  // namespace mlm::follower

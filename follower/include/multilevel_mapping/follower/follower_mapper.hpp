@@ -5,6 +5,7 @@
 
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
+#include "multilevel_mapping/follower/grid_mapping.hpp"
 #include "multilevel_mapping/follower/point_map.hpp"
 #include "multilevel_mapping/follower/scan_filter.hpp"
 #include "multilevel_mapping/follower/scan_matcher.hpp"

@@ -9,6 +9,7 @@
 #include "multilevel_mapping/common/occupancy_grid.hpp"
 #include "multilevel_mapping/common/types.hpp"
 #include "multilevel_mapping/follower/correlative_matcher.hpp"
+#include "multilevel_mapping/follower/grid_mapping.hpp"
 #include "multilevel_mapping/follower/pose_graph.hpp"
 #include "multilevel_mapping/follower/scan_matcher.hpp"
 #include "multilevel_mapping/follower/scan_sync.hpp"
@@ -87,24 +88,6 @@ struct ScanGraphConfig {
 /// `loop_window`, `pose_graph`); T_base_lidar is not a key. Throws InputError on an unknown key
 /// or a bad value.
 void loadScanGraphConfig(ConfigReader& reader, ScanGraphConfig& config);
-
-/// How scans at known poses become an occupancy grid (as FollowerMapper maps a level).
-struct GridMappingConfig {
-  double resolution_m = 0.05;            ///< [m] cell size
-  double max_hit_range_m = 20.0;         ///< [m] returns beyond this only clear space up to it
-  double no_return_clear_range_m = 0.0;  ///< [m] free along beams without a return (0: none)
-  LogOddsModel log_odds;                 ///< inverse sensor model
-};
-
-/// Reads the keys of GridMappingConfig (section `log_odds`); throws InputError on an unknown
-/// key or a bad value.
-void loadGridMappingConfig(ConfigReader& reader, GridMappingConfig& config);
-
-/// Ray casts `scan` taken at `T_map_lidar` into `grid` (whose origin has no rotation), growing
-/// the grid to hold every beam. NaN or short ranges are skipped, +inf ones (no return) clear
-/// no_return_clear_range_m.
-void insertScan(OccupancyGrid& grid, const Scan& scan, const Pose2& T_map_lidar,
-                const GridMappingConfig& config);
 
 /// What config/replay_log.yaml holds: a log's graph SLAM and the map built from its poses.
 struct LogMappingConfig {
