@@ -28,7 +28,8 @@ struct Params {
   double scan_height_m = 0.3;
   double wall_tolerance_m = 0.15;
   double min_on_wall_fraction = 0.9;
-  bool check_map = true;                 ///< the map check holds only where odometry is good
+  bool check_map = true;                 ///< check the level-0 map against the world's walls
+  double max_ate_xy_m = 0.0;             ///< the follower's ATE RMSE in x and in y (0: unchecked)
 };
 Params g_params;
 
@@ -90,7 +91,7 @@ TEST_F(DemoOutputs, ReportWasWritten) {
 }
 
 TEST_F(DemoOutputs, GroundFloorMapLiesOnTheWorldsWalls) {
-  if (!g_params.check_map) GTEST_SKIP() << "map check off for this world (dead reckoning drifts)";
+  if (!g_params.check_map) GTEST_SKIP() << "map check off for this world";
   ASSERT_TRUE(fs::exists(out("map_level_0.yaml")));
   const mlm::sim::World world = mlm::sim::loadWorld(g_params.world_file);
   const double level0_height = world.levels.front().height_m;
@@ -129,6 +130,10 @@ TEST_F(DemoOutputs, ReportAteMatchesTheExportedTrajectories) {
   }
   std::printf("[ demo ] follower ATE RMSE x %.3f y %.3f z %.3f xyz %.3f m over %zu poses\n",
               rmse[0], rmse[1], rmse[2], rmse[3], samples);
+  if (g_params.max_ate_xy_m > 0.0) {
+    EXPECT_LE(rmse[0], g_params.max_ate_xy_m) << "follower ATE RMSE in x";
+    EXPECT_LE(rmse[1], g_params.max_ate_xy_m) << "follower ATE RMSE in y";
+  }
 }
 
 }  // namespace
@@ -145,6 +150,7 @@ int main(int argc, char** argv) {
   private_nh.param("min_on_wall_fraction", g_params.min_on_wall_fraction,
                    g_params.min_on_wall_fraction);
   private_nh.param("check_map", g_params.check_map, g_params.check_map);
+  private_nh.param("max_ate_xy_m", g_params.max_ate_xy_m, g_params.max_ate_xy_m);
   // A report left by an earlier run would pass for this one's: start from an empty folder. The
   // base station writes nothing before the run ends, so this races with nothing.
   std::error_code ignored;
