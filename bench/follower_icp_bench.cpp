@@ -3,7 +3,10 @@
 // simulated 720-beam scans of the follower on two_level_ramp, five scans (about 0.2 m) apart,
 // with the simulator's default odometry noise on the guess; the counters give the error against
 // the ground-truth relative pose (mean translation [mm] and rotation [mdeg]) so that speed and
-// accuracy are read side by side.
+// accuracy are read side by side. FollowerIcp/<implementation>/intel: consecutive 180-beam scans
+// of the Intel lab log (about 0.67 m and 0.4 rad apart) from the raw-odometry guess, scored
+// against GMapping's corrected poses; skipped when ../shared/benchdata is absent.
+#include "multilevel_mapping/common/laser_log.hpp"
 #include "multilevel_mapping/follower/scan_matcher.hpp"
 #include "multilevel_mapping/sim/simulator.hpp"
 
@@ -12,6 +15,8 @@
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <random>
 
 namespace {
@@ -28,7 +33,7 @@ struct ScanPair {
 
 constexpr double kCorrespondenceM = 0.3;  // both PCL baselines and our coarse stage
 
-const std::vector<ScanPair>& pairs() {
+const std::vector<ScanPair>& simPairs() {
   static const std::vector<ScanPair> all = [] {
     const mlm::sim::World world = mlm::sim::loadWorld(MLM_SOURCE_DIR "/sim/worlds/two_level_ramp.yaml");
     mlm::sim::Simulator simulator(world, mlm::sim::SimConfig{});
@@ -76,14 +81,65 @@ const std::vector<ScanPair>& pairs() {
   return all;
 }
 
-void recordError(benchmark::State& state, const std::vector<Pose2>& estimates) {
+// The Intel lab log's consecutive scans; empty without the benchmark data.
+const std::vector<ScanPair>& intelPairs() {
+  static const std::vector<ScanPair> all = [] {
+    std::vector<ScanPair> result;
+    const char* env = std::getenv("MLM_BENCHDATA");
+    const std::string data = env && *env ? env : MLM_SOURCE_DIR "/../shared/benchdata";
+    const std::string folder = data + "/carmen_json_xiaofeng419/";
+    if (!std::filesystem::exists(folder + "intel_gfs.json")) return result;
+    const mlm::LaserLog raw = mlm::readLaserLog(folder + "intel_gfs.json");
+    const mlm::LaserLog corrected = mlm::readLaserLog(folder + "intel_corrected_log.json");
+    // Sparse scans: a wider normal radius over fewer beams (as config/replay_log.yaml).
+    mlm::follower::ScanPointsConfig config;
+    config.max_range_m = 40.0;
+    config.normal_radius_m = 0.5;
+    config.normal_half_window = 3;
+    config.voxel_size_m = 0.05;
+    mlm::follower::ScanPointsConfig dense = config;
+    dense.voxel_size_m = 0.0;
+    const auto toScan = [](const mlm::LaserRecord& record) {
+      mlm::follower::Scan scan;
+      scan.angle_min_rad = record.angle_min_rad;
+      scan.angle_increment_rad = record.angle_increment_rad;
+      scan.range_min_m = 0.05;
+      scan.range_max_m = record.range_max_m;
+      for (const float range : record.ranges_m) {  // REP 117: no return +inf, invalid NaN
+        scan.ranges_m.push_back(range >= record.range_max_m ? INFINITY : range <= 0.0f ? NAN : range);
+      }
+      return scan;
+    };
+    const std::size_t n = std::min(raw.records.size(), corrected.records.size());
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      const auto& a = raw.records[i];
+      const auto& b = raw.records[i + 1];
+      if (std::abs(corrected.records[i].stamp_s - a.stamp_s) > 1e-4 ||
+          std::abs(corrected.records[i + 1].stamp_s - b.stamp_s) > 1e-4) {
+        continue;  // not the same scans in both files
+      }
+      ScanPair pair;
+      pair.target_points = mlm::follower::scanToPoints(toScan(a), mlm::Pose3::Identity(), {}, dense);
+      for (const auto& point : pair.target_points) pair.target_map.add({point.position, point.normal});
+      pair.source_points = mlm::follower::scanToPoints(toScan(b), mlm::Pose3::Identity(), {}, config);
+      pair.guess = a.T_odom_base.inverse() * b.T_odom_base;
+      pair.truth = corrected.records[i].T_odom_base.inverse() * corrected.records[i + 1].T_odom_base;
+      result.push_back(std::move(pair));
+    }
+    return result;
+  }();
+  return all;
+}
+
+void recordError(benchmark::State& state, const std::vector<ScanPair>& pairs,
+                 const std::vector<Pose2>& estimates) {
   // Mean errors over the pairs a method got right, and how many it got wrong (off by more than
   // 0.1 m or 2 degrees), so that one diverged pair does not hide the accuracy of the rest.
   double translation = 0.0;
   double rotation = 0.0;
   int failed = 0;
   for (std::size_t i = 0; i < estimates.size(); ++i) {
-    const Pose2 error = pairs()[i].truth.inverse() * estimates[i];
+    const Pose2 error = pairs[i].truth.inverse() * estimates[i];
     const double angle = std::abs(mlm::yawOf(error));
     if (!(error.translation().norm() <= 0.1) || !(angle <= 2.0 * M_PI / 180.0)) {
       ++failed;
@@ -99,7 +155,14 @@ void recordError(benchmark::State& state, const std::vector<Pose2>& estimates) {
   state.counters["pairs"] = static_cast<double>(estimates.size());
 }
 
-void ours(benchmark::State& state, bool point_to_line) {
+using PairSource = const std::vector<ScanPair>& (*)();
+
+void ours(benchmark::State& state, PairSource source, bool point_to_line) {
+  const std::vector<ScanPair>& pairs = source();
+  if (pairs.empty()) {
+    state.SkipWithError("benchmark data absent: set MLM_BENCHDATA or provide ../shared/benchdata");
+    return;
+  }
   mlm::follower::ScanMatcherConfig config;
   config.point_to_line = point_to_line;
   config.coarse_correspondence_m = kCorrespondenceM;
@@ -109,10 +172,10 @@ void ours(benchmark::State& state, bool point_to_line) {
                                     config).T_map_base;
   };
   std::vector<Pose2> estimates;  // every pair once, untimed, for the error counters
-  for (const ScanPair& pair : pairs()) estimates.push_back(match(pair));
+  for (const ScanPair& pair : pairs) estimates.push_back(match(pair));
   std::size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(match(pairs()[i++ % pairs().size()]));
-  recordError(state, estimates);
+  for (auto _ : state) benchmark::DoNotOptimize(match(pairs[i++ % pairs.size()]));
+  recordError(state, pairs, estimates);
 }
 
 // GICP models each point's neighbourhood as a plane; all points at z = 0 would make that the
@@ -146,9 +209,14 @@ Pose2 poseOf(const Eigen::Matrix4f& matrix) {
 }
 
 template <class Registration>
-void pcl_baseline(benchmark::State& state, bool extrude) {
+void pclBaseline(benchmark::State& state, PairSource source, bool extrude) {
+  const std::vector<ScanPair>& pairs = source();
+  if (pairs.empty()) {
+    state.SkipWithError("benchmark data absent: set MLM_BENCHDATA or provide ../shared/benchdata");
+    return;
+  }
   std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> sources, targets;
-  for (const ScanPair& pair : pairs()) {
+  for (const ScanPair& pair : pairs) {
     sources.push_back(cloudOf(pair.source_points, extrude));
     targets.push_back(cloudOf(pair.target_points, extrude));
   }
@@ -161,29 +229,36 @@ void pcl_baseline(benchmark::State& state, bool extrude) {
   const auto match = [&](std::size_t k) {
     registration.setInputSource(sources[k]);
     registration.setInputTarget(targets[k]);
-    registration.align(aligned, matrixOf(pairs()[k].guess));
+    registration.align(aligned, matrixOf(pairs[k].guess));
     return poseOf(registration.getFinalTransformation());
   };
   std::vector<Pose2> estimates;  // every pair once, untimed, for the error counters
-  for (std::size_t k = 0; k < pairs().size(); ++k) estimates.push_back(match(k));
+  for (std::size_t k = 0; k < pairs.size(); ++k) estimates.push_back(match(k));
   std::size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(match(i++ % pairs().size()));
-  recordError(state, estimates);
+  for (auto _ : state) benchmark::DoNotOptimize(match(i++ % pairs.size()));
+  recordError(state, pairs, estimates);
 }
 
-void FollowerIcp_ours(benchmark::State& state) { ours(state, true); }
-void FollowerIcp_ours_point_to_point(benchmark::State& state) { ours(state, false); }
-void FollowerIcp_pcl_icp(benchmark::State& state) {
-  pcl_baseline<pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>>(state, false);
+// PCL's ICP on the points in the plane; GICP on the points extruded (see cloudOf).
+void pclIcp(benchmark::State& state, PairSource source) {
+  pclBaseline<pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>>(state, source, false);
 }
-void FollowerIcp_pcl_gicp(benchmark::State& state) {
-  pcl_baseline<pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>>(state, true);
+void pclGicp(benchmark::State& state, PairSource source) {
+  pclBaseline<pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>>(state, source,
+                                                                                   true);
 }
 
 }  // namespace
 
-BENCHMARK(FollowerIcp_ours)->Name("FollowerIcp/ours")->Unit(benchmark::kMillisecond);
-BENCHMARK(FollowerIcp_ours_point_to_point)->Name("FollowerIcp/ours_point_to_point")->Unit(benchmark::kMillisecond);
-BENCHMARK(FollowerIcp_pcl_icp)->Name("FollowerIcp/pcl_icp")->Unit(benchmark::kMillisecond);
-BENCHMARK(FollowerIcp_pcl_gicp)->Name("FollowerIcp/pcl_gicp")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(ours, sim, &simPairs, true)->Name("FollowerIcp/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(ours, sim_p2p, &simPairs, false)
+    ->Name("FollowerIcp/ours_point_to_point")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(pclIcp, sim, &simPairs)->Name("FollowerIcp/pcl_icp")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(pclGicp, sim, &simPairs)->Name("FollowerIcp/pcl_gicp")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(ours, intel, &intelPairs, true)
+    ->Name("FollowerIcp/ours/intel")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(pclIcp, intel, &intelPairs)
+    ->Name("FollowerIcp/pcl_icp/intel")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(pclGicp, intel, &intelPairs)
+    ->Name("FollowerIcp/pcl_gicp/intel")->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
