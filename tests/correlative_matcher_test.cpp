@@ -4,6 +4,7 @@
 #include "multilevel_mapping/follower/correlative_matcher.hpp"
 #include "multilevel_mapping/follower/scan_graph.hpp"
 #include "benchdata.hpp"
+#include "segment_world.hpp"
 #include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
@@ -17,43 +18,13 @@
 namespace mlm::follower {
 namespace {
 
-struct Segment {
-  Vector2 a, b;
-};
-
-// Range along `direction` from `origin` to the nearest segment (+inf if none).
-float rangeTo(const std::vector<Segment>& walls, const Vector2& origin, const Vector2& direction) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const Segment& wall : walls) {
-    const Vector2 e = wall.b - wall.a;
-    const double denominator = direction.x() * e.y() - direction.y() * e.x();
-    if (std::abs(denominator) < 1e-12) continue;
-    const Vector2 w = wall.a - origin;
-    const double t = (w.x() * e.y() - w.y() * e.x()) / denominator;
-    const double s = (w.x() * direction.y() - w.y() * direction.x()) / denominator;
-    if (t > 0.0 && s >= 0.0 && s <= 1.0) best = std::min(best, t);
-  }
-  return static_cast<float>(best);
-}
+using test::Segment;
 
 // A scan as the Intel log's SICK takes them: 180 beams at 1 degree, from -90 degrees.
 Scan scanOf(const std::vector<Segment>& walls, const Pose2& T_map_base, double noise_sigma_m,
             std::uint32_t seed) {
   std::mt19937 rng(seed);
-  std::normal_distribution<double> noise(0.0, noise_sigma_m);
-  constexpr int kBeams = 180;
-  Scan scan;
-  scan.angle_min_rad = -M_PI / 2.0;
-  scan.angle_increment_rad = M_PI / kBeams;
-  scan.range_min_m = 0.1;
-  scan.range_max_m = 30.0;
-  for (int i = 0; i < kBeams; ++i) {
-    const double angle = scan.angle_min_rad + i * scan.angle_increment_rad;
-    const Vector2 direction = T_map_base.linear() * Vector2(std::cos(angle), std::sin(angle));
-    const float range = rangeTo(walls, T_map_base.translation(), direction);
-    scan.ranges_m.push_back(std::isfinite(range) ? static_cast<float>(range + noise(rng)) : range);
-  }
-  return scan;
+  return test::scanOf(walls, T_map_base, test::sickLayout(), noise_sigma_m, rng);
 }
 
 // An L-shaped room with a pillar: every direction constrained.

@@ -1,4 +1,5 @@
 #include "multilevel_mapping/follower/scan_matcher.hpp"
+#include "segment_world.hpp"
 #include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
@@ -9,41 +10,13 @@
 namespace mlm::follower {
 namespace {
 
-struct Segment {
-  Vector2 a, b;
-};
+using test::Segment;
 
-// Range along `direction` from `origin` to the nearest segment (+inf if none).
-float rangeTo(const std::vector<Segment>& walls, const Vector2& origin, const Vector2& direction) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const Segment& wall : walls) {
-    const Vector2 e = wall.b - wall.a;
-    const double denominator = direction.x() * e.y() - direction.y() * e.x();
-    if (std::abs(denominator) < 1e-12) continue;
-    const Vector2 w = wall.a - origin;
-    const double t = (w.x() * e.y() - w.y() * e.x()) / denominator;
-    const double s = (w.x() * direction.y() - w.y() * direction.x()) / denominator;
-    if (t > 0.0 && s >= 0.0 && s <= 1.0) best = std::min(best, t);
-  }
-  return static_cast<float>(best);
-}
-
+// A 720-beam scan over the full turn, as the simulator's 2D LiDAR.
 Scan scanOf(const std::vector<Segment>& walls, const Pose2& T_map_base, double noise_sigma_m,
             std::uint32_t seed) {
   std::mt19937 rng(seed);
-  std::normal_distribution<double> noise(0.0, noise_sigma_m);
-  Scan scan;
-  scan.angle_min_rad = -M_PI;
-  scan.angle_increment_rad = 2.0 * M_PI / 720.0;
-  scan.range_min_m = 0.1;
-  scan.range_max_m = 30.0;
-  for (int i = 0; i < 720; ++i) {
-    const double angle = scan.angle_min_rad + i * scan.angle_increment_rad;
-    const Vector2 direction = T_map_base.linear() * Vector2(std::cos(angle), std::sin(angle));
-    const float range = rangeTo(walls, T_map_base.translation(), direction);
-    scan.ranges_m.push_back(std::isfinite(range) ? static_cast<float>(range + noise(rng)) : range);
-  }
-  return scan;
+  return test::scanOf(walls, T_map_base, test::ScanLayout{}, noise_sigma_m, rng);
 }
 
 // An L-shaped room with a pillar: every direction constrained.

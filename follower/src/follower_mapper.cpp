@@ -65,11 +65,7 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   }
   if (reader.has("log_odds")) {
     ConfigReader log_odds = reader.child("log_odds");
-    log_odds.get("hit", config.log_odds.hit);
-    log_odds.get("miss", config.log_odds.miss);
-    log_odds.get("clamp_min", config.log_odds.clamp_min);
-    log_odds.get("clamp_max", config.log_odds.clamp_max);
-    log_odds.rejectUnknownKeys();
+    loadLogOddsModel(log_odds, config.log_odds);
   }
   reader.rejectUnknownKeys();
   if (!(config.resolution_m > 0.0)) reader.fail("resolution_m", "must be positive");
@@ -79,9 +75,6 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   if (!(config.map_voxel_m >= config.matcher.coarse_correspondence_m / 4.0)) {
     reader.fail("map_voxel_m", "must be at least a quarter of matcher/coarse_correspondence_m "
                                "(smaller buckets make each neighbour search slow)");
-  }
-  if (config.log_odds.hit <= 0.0f || config.log_odds.miss >= 0.0f) {
-    reader.fail("log_odds", "hit must be positive and miss negative");
   }
 }
 

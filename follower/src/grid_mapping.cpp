@@ -5,20 +5,27 @@
 
 namespace mlm::follower {
 
+void loadLogOddsModel(ConfigReader& reader, LogOddsModel& model) {
+  reader.get("hit", model.hit);
+  reader.get("miss", model.miss);
+  reader.get("clamp_min", model.clamp_min);
+  reader.get("clamp_max", model.clamp_max);
+  reader.rejectUnknownKeys();
+  if (!(model.hit > 0.0f && model.miss < 0.0f)) {
+    reader.fail("hit", "hit must be positive and miss negative");
+  }
+  if (!(model.clamp_min < 0.0f && model.clamp_max > 0.0f)) {
+    reader.fail("clamp_min", "clamp_min must be negative and clamp_max positive");
+  }
+}
+
 void loadGridMappingConfig(ConfigReader& reader, GridMappingConfig& config) {
   reader.get("resolution_m", config.resolution_m);
   reader.get("max_hit_range_m", config.max_hit_range_m);
   reader.get("no_return_clear_range_m", config.no_return_clear_range_m);
   if (reader.has("log_odds")) {
     ConfigReader log_odds = reader.child("log_odds");
-    log_odds.get("hit", config.log_odds.hit);
-    log_odds.get("miss", config.log_odds.miss);
-    log_odds.get("clamp_min", config.log_odds.clamp_min);
-    log_odds.get("clamp_max", config.log_odds.clamp_max);
-    log_odds.rejectUnknownKeys();
-    if (!(config.log_odds.clamp_min < 0.0f && config.log_odds.clamp_max > 0.0f)) {
-      log_odds.fail("clamp_min", "clamp_min must be negative and clamp_max positive");
-    }
+    loadLogOddsModel(log_odds, config.log_odds);
   }
   reader.rejectUnknownKeys();
   if (!(config.resolution_m > 0.0)) reader.fail("resolution_m", "must be positive");

@@ -11,6 +11,10 @@
 
 namespace mlm::follower {
 
+/// Reads hit, miss, clamp_min and clamp_max; throws InputError on an unknown key, hit <= 0,
+/// miss >= 0, clamp_min >= 0 or clamp_max <= 0.
+void loadLogOddsModel(ConfigReader& reader, LogOddsModel& model);
+
 /// How scans at known poses become an occupancy grid (as FollowerMapper maps a level).
 struct GridMappingConfig {
   double resolution_m = 0.05;            ///< [m] cell size
