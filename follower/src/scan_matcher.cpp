@@ -235,10 +235,10 @@ MatchResult matchScan(const std::vector<ScanPoint>& points_in_base, const PointM
         result.correspondences = system.pairs;
         return result;
       }
-      const Eigen::Vector3d e_prior(
-          (T_map_base_prior.linear().transpose() * (translation - prior_translation)).x(),
-          (T_map_base_prior.linear().transpose() * (translation - prior_translation)).y(),
-          wrapAngle(yaw - prior_yaw));
+      const Vector2 offset_in_prior =
+          T_map_base_prior.linear().transpose() * (translation - prior_translation);
+      const Eigen::Vector3d e_prior(offset_in_prior.x(), offset_in_prior.y(),
+                                    wrapAngle(yaw - prior_yaw));
       const Eigen::Matrix3d H = system.H + H_prior;
       const Eigen::Vector3d b = system.b + J_prior.transpose() * prior_information * e_prior;
       const Eigen::Vector3d step = -H.ldlt().solve(b);
