@@ -187,5 +187,26 @@ TEST(ConfigReader, TellsScalarsFromListsAndMappings) {
   EXPECT_FALSE(reader.isScalar("missing"));
 }
 
+TEST(ConfigReader, GetSectionLoadsANestedStructOnlyWhenPresent) {
+  struct Limits {
+    double max_m = 1.0;
+  };
+  const auto load = [](ConfigReader& section, Limits& limits) {
+    section.get("max_m", limits.max_m);
+    section.rejectUnknownKeys();
+  };
+  ConfigReader reader = ConfigReader::fromString("limits: {max_m: 2.5}\n", "c.yaml");
+  Limits present, absent;
+  reader.getSection("limits", present, load);
+  reader.getSection("other", absent, load);
+  reader.rejectUnknownKeys();  // the section counts as known
+  EXPECT_DOUBLE_EQ(present.max_m, 2.5);
+  EXPECT_DOUBLE_EQ(absent.max_m, 1.0);
+  ConfigReader typo = ConfigReader::fromString("limits: {max: 2.5}\n", "c.yaml");
+  Limits unused;
+  EXPECT_TRUE(test::has(test::inputErrorOf([&] { typo.getSection("limits", unused, load); }),
+                        "max"));
+}
+
 }  // namespace
 }  // namespace mlm

@@ -18,6 +18,20 @@ void addElapsedMs(std::chrono::steady_clock::time_point start, double& total) {
 
 }  // namespace
 
+void loadOdometryNoiseModel(ConfigReader& reader, OdometryNoiseModel& model) {
+  reader.get("translation_ratio", model.translation_ratio);
+  reader.get("rotation_ratio", model.rotation_ratio);
+  reader.get("rotation_per_m", model.rotation_per_m);
+  reader.get("min_translation_m", model.min_translation_m);
+  reader.get("min_rotation_rad", model.min_rotation_rad);
+  reader.get("gyro_rotation_sigma_rad", model.gyro_rotation_sigma_rad);
+  reader.rejectUnknownKeys();
+  if (!(model.min_translation_m > 0.0) || !(model.min_rotation_rad > 0.0) ||
+      !(model.gyro_rotation_sigma_rad > 0.0)) {
+    reader.fail("min_translation_m", "the floors of the std-devs must be positive");
+  }
+}
+
 void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config) {
   reader.get("resolution_m", config.resolution_m);
   reader.get("max_tilt_deg", config.max_tilt_deg);
@@ -31,42 +45,16 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   reader.get("min_map_points", config.min_map_points);
   reader.get("max_fused_observations", config.max_fused_observations);
   reader.get("filter_scans", config.filter_scans);
-  if (reader.has("scan_filter")) {
-    ConfigReader section = reader.child("scan_filter");
-    loadScanFilterConfig(section, config.scan_filter);
-  }
+  reader.getSection("scan_filter", config.scan_filter, loadScanFilterConfig);
   reader.get("max_ramp_attitude_change_deg", config.max_ramp_attitude_change_deg);
   reader.get("bridge_ramp_ends", config.bridge_ramp_ends);
   reader.get("use_gyro_yaw", config.use_gyro_yaw);
   reader.get("bridge_max_tilt_difference_deg", config.bridge_max_tilt_difference_deg);
   reader.get("max_match_rms_m", config.max_match_rms_m);
-  if (reader.has("scan_points")) {
-    ConfigReader section = reader.child("scan_points");
-    loadScanPointsConfig(section, config.scan_points);
-  }
-  if (reader.has("matcher")) {
-    ConfigReader section = reader.child("matcher");
-    loadScanMatcherConfig(section, config.matcher);
-  }
-  if (reader.has("odometry_noise")) {
-    ConfigReader section = reader.child("odometry_noise");
-    OdometryNoiseModel& model = config.odometry_noise;
-    section.get("translation_ratio", model.translation_ratio);
-    section.get("rotation_ratio", model.rotation_ratio);
-    section.get("rotation_per_m", model.rotation_per_m);
-    section.get("min_translation_m", model.min_translation_m);
-    section.get("min_rotation_rad", model.min_rotation_rad);
-    section.get("gyro_rotation_sigma_rad", model.gyro_rotation_sigma_rad);
-    section.rejectUnknownKeys();
-    if (!(model.min_translation_m > 0.0) || !(model.min_rotation_rad > 0.0) ||
-        !(model.gyro_rotation_sigma_rad > 0.0)) {
-      section.fail("min_translation_m", "the floors of the std-devs must be positive");
-    }
-  }
-  if (reader.has("log_odds")) {
-    ConfigReader log_odds = reader.child("log_odds");
-    loadLogOddsModel(log_odds, config.log_odds);
-  }
+  reader.getSection("scan_points", config.scan_points, loadScanPointsConfig);
+  reader.getSection("matcher", config.matcher, loadScanMatcherConfig);
+  reader.getSection("odometry_noise", config.odometry_noise, loadOdometryNoiseModel);
+  reader.getSection("log_odds", config.log_odds, loadLogOddsModel);
   reader.rejectUnknownKeys();
   if (!(config.resolution_m > 0.0)) reader.fail("resolution_m", "must be positive");
   if (config.max_tilt_deg <= 0.0) reader.fail("max_tilt_deg", "must be positive");

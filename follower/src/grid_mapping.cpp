@@ -23,10 +23,7 @@ void loadGridMappingConfig(ConfigReader& reader, GridMappingConfig& config) {
   reader.get("resolution_m", config.resolution_m);
   reader.get("max_hit_range_m", config.max_hit_range_m);
   reader.get("no_return_clear_range_m", config.no_return_clear_range_m);
-  if (reader.has("log_odds")) {
-    ConfigReader log_odds = reader.child("log_odds");
-    loadLogOddsModel(log_odds, config.log_odds);
-  }
+  reader.getSection("log_odds", config.log_odds, loadLogOddsModel);
   reader.rejectUnknownKeys();
   if (!(config.resolution_m > 0.0)) reader.fail("resolution_m", "must be positive");
   if (!(config.max_hit_range_m > 0.0)) reader.fail("max_hit_range_m", "must be positive");

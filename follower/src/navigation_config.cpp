@@ -75,22 +75,10 @@ void loadNavigationConfig(ConfigReader& reader, NavigationConfig& config) {
   reader.get("replan_period_s", config.replan_period_s);
   reader.get("progress_timeout_s", config.progress_timeout_s);
   reader.get("progress_distance_m", config.progress_distance_m);
-  if (reader.has("cost_map")) {
-    ConfigReader section = reader.child("cost_map");
-    loadCostMapConfig(section, config.cost_map);
-  }
-  if (reader.has("planner")) {
-    ConfigReader section = reader.child("planner");
-    loadPlannerConfig(section, config.planner);
-  }
-  if (reader.has("frontiers")) {
-    ConfigReader section = reader.child("frontiers");
-    loadFrontierConfig(section, config.frontiers);
-  }
-  if (reader.has("path_follower")) {
-    ConfigReader section = reader.child("path_follower");
-    loadPathFollowerConfig(section, config.follower);
-  }
+  reader.getSection("cost_map", config.cost_map, loadCostMapConfig);
+  reader.getSection("planner", config.planner, loadPlannerConfig);
+  reader.getSection("frontiers", config.frontiers, loadFrontierConfig);
+  reader.getSection("path_follower", config.follower, loadPathFollowerConfig);
   reader.rejectUnknownKeys();
   check(reader, config.replan_period_s > 0.0, "replan_period_s", "must be positive");
   check(reader, config.progress_timeout_s > 0.0, "progress_timeout_s", "must be positive");

@@ -14,16 +14,10 @@ void loadFollowerNodeConfig(ConfigReader& reader, const std::string& default_rob
   reader.get("odom_frame", config.odom_frame);
   reader.get("base_frame", config.base_frame);
   reader.get("publish_period_s", config.publish_period_s);
-  if (reader.has("mapper")) {
-    ConfigReader mapper = reader.child("mapper");
-    loadFollowerMapperConfig(mapper, config.mapper);
-  }
+  reader.getSection("mapper", config.mapper, loadFollowerMapperConfig);
   reader.get("drive", config.drive);
   reader.get("ramp_goal_drive_through_m", config.ramp_goal_drive_through_m);
-  if (reader.has("navigation")) {
-    ConfigReader navigation = reader.child("navigation");
-    loadNavigationConfig(navigation, config.navigation);
-  }
+  reader.getSection("navigation", config.navigation, loadNavigationConfig);
   reader.rejectUnknownKeys();
   if (!(config.publish_period_s > 0.0)) reader.fail("publish_period_s", "must be positive");
   if (!(config.ramp_goal_drive_through_m >= 0.0)) {

@@ -99,14 +99,8 @@ void loadScanGraphConfig(ConfigReader& reader, ScanGraphConfig& config) {
 
 
 void loadLogMappingConfig(ConfigReader& reader, LogMappingConfig& config) {
-  if (reader.has("scan_graph")) {
-    ConfigReader section = reader.child("scan_graph");
-    loadScanGraphConfig(section, config.scan_graph);
-  }
-  if (reader.has("map")) {
-    ConfigReader section = reader.child("map");
-    loadGridMappingConfig(section, config.map);
-  }
+  reader.getSection("scan_graph", config.scan_graph, loadScanGraphConfig);
+  reader.getSection("map", config.map, loadGridMappingConfig);
   reader.rejectUnknownKeys();
 }
 

@@ -23,22 +23,10 @@ std::mt19937_64 makeRng(std::uint32_t seed, std::size_t robot, Stream stream) {
 void loadSimConfig(ConfigReader& reader, SimConfig& config) {
   reader.get("dt_s", config.dt_s);
   reader.get("seed", config.seed);
-  if (reader.has("lidar2d")) {
-    ConfigReader section = reader.child("lidar2d");
-    loadLidar2dConfig(section, config.lidar2d);
-  }
-  if (reader.has("lidar3d")) {
-    ConfigReader section = reader.child("lidar3d");
-    loadLidar3dConfig(section, config.lidar3d);
-  }
-  if (reader.has("camera")) {
-    ConfigReader section = reader.child("camera");
-    loadCameraConfig(section, config.camera);
-  }
-  if (reader.has("imu")) {
-    ConfigReader section = reader.child("imu");
-    loadImuNoise(section, config.imu);
-  }
+  reader.getSection("lidar2d", config.lidar2d, loadLidar2dConfig);
+  reader.getSection("lidar3d", config.lidar3d, loadLidar3dConfig);
+  reader.getSection("camera", config.camera, loadCameraConfig);
+  reader.getSection("imu", config.imu, loadImuNoise);
   reader.rejectUnknownKeys();
   if (!(config.dt_s > 0.0)) reader.fail("dt_s", "must be positive");
 }

@@ -75,6 +75,14 @@ class ConfigReader {
 
   /// The nested mapping or sequence under `key`, marked as known. Throws when absent.
   ConfigReader child(const std::string& key);
+  /// A nested config struct: when `key` is present, `load(section, value)` with the reader of
+  /// that section (a `void load(ConfigReader&, T&)` such as loadLidar2dConfig); else nothing.
+  template <class T, class Load>
+  void getSection(const std::string& key, T& value, Load&& load) {
+    if (!has(key)) return;
+    ConfigReader section = child(key);
+    load(section, value);
+  }
   /// Element `index` of a sequence.
   ConfigReader element(std::size_t index) const;
 

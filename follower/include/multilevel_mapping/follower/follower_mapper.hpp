@@ -62,6 +62,9 @@ struct FollowerMapperConfig {
   Pose3 T_base_lidar = Pose3::Identity();  ///< LiDAR mount, set by the node from tf
 };
 
+/// Reads the keys of OdometryNoiseModel; the floors of the std-devs must be positive.
+void loadOdometryNoiseModel(ConfigReader& reader, OdometryNoiseModel& model);
+
 /// Reads the keys of FollowerMapperConfig (sections `scan_filter`, `scan_points`, `matcher`,
 /// `odometry_noise` and `log_odds`).
 void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config);
