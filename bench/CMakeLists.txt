@@ -10,7 +10,7 @@ find_package(PCL 1.10 REQUIRED COMPONENTS common registration)
 add_executable(follower_icp_bench follower_icp_bench.cpp)
 target_include_directories(follower_icp_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 # Only the PCL libraries used here: ${PCL_LIBRARIES} would link all of VTK too.
-target_link_libraries(follower_icp_bench PRIVATE mlm_follower_core mlm_sim_core mlm_logs
+target_link_libraries(follower_icp_bench PRIVATE mlm_follower_core mlm_scan_graph mlm_sim_core mlm_logs
                       ${PCL_COMMON_LIBRARIES} ${PCL_REGISTRATION_LIBRARIES} benchmark::benchmark)
 # GCC 12 reports Eigen's SSE loads inside PCL's SVD estimation as out of bounds (a known false
 # positive of -Warray-bounds); the instantiation is in this TU, so SYSTEM does not hide it.

@@ -7,6 +7,7 @@
 // of the Intel lab log (about 0.67 m and 0.4 rad apart) from the raw-odometry guess, scored
 // against GMapping's corrected poses; skipped when ../shared/benchdata is absent.
 #include "multilevel_mapping/common/laser_log.hpp"
+#include "multilevel_mapping/follower/scan_graph.hpp"
 #include "multilevel_mapping/follower/scan_matcher.hpp"
 #include "multilevel_mapping/sim/simulator.hpp"
 
@@ -99,17 +100,6 @@ const std::vector<ScanPair>& intelPairs() {
     config.voxel_size_m = 0.05;
     mlm::follower::ScanPointsConfig dense = config;
     dense.voxel_size_m = 0.0;
-    const auto toScan = [](const mlm::LaserRecord& record) {
-      mlm::follower::Scan scan;
-      scan.angle_min_rad = record.angle_min_rad;
-      scan.angle_increment_rad = record.angle_increment_rad;
-      scan.range_min_m = 0.05;
-      scan.range_max_m = record.range_max_m;
-      for (const float range : record.ranges_m) {  // REP 117: no return +inf, invalid NaN
-        scan.ranges_m.push_back(range >= record.range_max_m ? INFINITY : range <= 0.0f ? NAN : range);
-      }
-      return scan;
-    };
     const std::size_t n = std::min(raw.records.size(), corrected.records.size());
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const auto& a = raw.records[i];
@@ -119,9 +109,11 @@ const std::vector<ScanPair>& intelPairs() {
         continue;  // not the same scans in both files
       }
       ScanPair pair;
-      pair.target_points = mlm::follower::scanToPoints(toScan(a), mlm::Pose3::Identity(), {}, dense);
+      pair.target_points = mlm::follower::scanToPoints(mlm::follower::scanFromRecord(a),
+                                                       mlm::Pose3::Identity(), {}, dense);
       for (const auto& point : pair.target_points) pair.target_map.add({point.position, point.normal});
-      pair.source_points = mlm::follower::scanToPoints(toScan(b), mlm::Pose3::Identity(), {}, config);
+      pair.source_points = mlm::follower::scanToPoints(mlm::follower::scanFromRecord(b),
+                                                       mlm::Pose3::Identity(), {}, config);
       pair.guess = a.T_odom_base.inverse() * b.T_odom_base;
       pair.truth = corrected.records[i].T_odom_base.inverse() * corrected.records[i + 1].T_odom_base;
       result.push_back(std::move(pair));

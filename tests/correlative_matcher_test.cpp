@@ -239,17 +239,6 @@ TEST(CorrelativeMatcher, SearchesItsWindowsQuickly) {
 // --- The Intel lab log, when benchdata is there. ---
 
 // REP 117 ranges, as mlm_replay_log reads a log: at or beyond range_max no return, <= 0 invalid.
-Scan scanOf(const LaserRecord& record) {
-  Scan scan{record.stamp_s,     record.angle_min_rad, record.angle_increment_rad,
-            record.range_min_m, record.range_max_m,   {}};
-  for (const float range : record.ranges_m) {
-    scan.ranges_m.push_back(!(range > 0.0f)               ? std::numeric_limits<float>::quiet_NaN()
-                            : range >= record.range_max_m ? std::numeric_limits<float>::infinity()
-                                                          : range);
-  }
-  return scan;
-}
-
 Trajectory trajectoryOf(const std::vector<StampedPose2>& poses) {
   Trajectory trajectory;
   for (const StampedPose2& pose : poses) {
@@ -297,7 +286,9 @@ TEST(CorrelativeMatcherBenchdata, IntelChainedScanToScan) {
   icp_only.chain_correlative = false;
   for (const ScanGraphConfig& config : {correlative_and_icp, with_runner_up_check, icp_only}) {
     ScanGraphSlam slam(config);
-    for (const LaserRecord& record : log.records) slam.addScan(scanOf(record), record.T_odom_base);
+    for (const LaserRecord& record : log.records) {
+    slam.addScan(scanFromRecord(record), record.T_odom_base);
+  }
     const Trajectory trajectory = trajectoryOf(slam.poses());
     const RelationScore all = scoreRelations(relations, trajectory);
     const RelationScore local =

@@ -296,17 +296,6 @@ TEST(ScanGraphConfig, ShippedReplayLogYamlLoads) {
 // --- The Intel lab log, when benchdata is there. ---
 
 // REP 117 ranges, as mlm_replay_log reads a log: at or beyond range_max no return, <= 0 invalid.
-Scan scanOf(const LaserRecord& record) {
-  Scan scan{record.stamp_s,     record.angle_min_rad, record.angle_increment_rad,
-            record.range_min_m, record.range_max_m,   {}};
-  for (const float range : record.ranges_m) {
-    scan.ranges_m.push_back(!(range > 0.0f)               ? std::numeric_limits<float>::quiet_NaN()
-                            : range >= record.range_max_m ? std::numeric_limits<float>::infinity()
-                                                          : range);
-  }
-  return scan;
-}
-
 // All 90 relations of intel.relations whose two scans are in the log. GMapping's corrected poses
 // score 0.037 m on them, Cartographer (published) 0.023 m, raw odometry 3.2 m.
 TEST(ScanGraphSlamBenchdata, IntelFromRawOdometry) {
@@ -316,7 +305,9 @@ TEST(ScanGraphSlamBenchdata, IntelFromRawOdometry) {
   const std::vector<Relation> relations =
       readRelations(*data + "/kuemmerle_relations/intel.relations");
   ScanGraphSlam slam{ScanGraphConfig{}};
-  for (const LaserRecord& record : log.records) slam.addScan(scanOf(record), record.T_odom_base);
+  for (const LaserRecord& record : log.records) {
+    slam.addScan(scanFromRecord(record), record.T_odom_base);
+  }
   Trajectory trajectory;
   for (const StampedPose2& pose : slam.poses()) {
     trajectory.push_back({pose.stamp_s, makePose3(Vector3(pose.T_map_base.translation().x(),

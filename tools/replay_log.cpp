@@ -182,27 +182,6 @@ mlm::Pose3 toPose3(const mlm::Pose2& pose) {
                         0.0, mlm::yawOf(pose));
 }
 
-// REP 117 ranges: readings at or beyond range_max are "no return" (+inf), readings <= 0 invalid.
-mlm::follower::Scan toScan(const mlm::LaserRecord& record) {
-  mlm::follower::Scan scan;
-  scan.stamp_s = record.stamp_s;
-  scan.angle_min_rad = record.angle_min_rad;
-  scan.angle_increment_rad = record.angle_increment_rad;
-  scan.range_min_m = record.range_min_m;
-  scan.range_max_m = record.range_max_m;
-  scan.ranges_m.reserve(record.ranges_m.size());
-  for (const float range : record.ranges_m) {
-    if (!(range > 0.0f)) {
-      scan.ranges_m.push_back(std::numeric_limits<float>::quiet_NaN());
-    } else if (range >= record.range_max_m) {
-      scan.ranges_m.push_back(std::numeric_limits<float>::infinity());
-    } else {
-      scan.ranges_m.push_back(range);
-    }
-  }
-  return scan;
-}
-
 double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -227,7 +206,7 @@ ReplayResult replayMapper(const mlm::LaserLog& log, std::size_t n,
   const mlm::Pose3& T_base_lidar = config.T_base_lidar;
   for (std::size_t i = 0; i < n; ++i) {
     mlm::follower::SyncedScan synced;
-    synced.scan = toScan(log.records[i]);
+    synced.scan = mlm::follower::scanFromRecord(log.records[i]);
     synced.T_odom_base = log.records[i].T_odom_base;
     const auto start = std::chrono::steady_clock::now();
     const mlm::follower::ScanResult scan_result = mapper.processScan(synced);
@@ -244,7 +223,7 @@ ReplayResult replayGraph(const mlm::LaserLog& log, std::size_t n,
   mlm::follower::ScanGraphSlam slam(config.scan_graph);
   ReplayResult result;
   for (std::size_t i = 0; i < n; ++i) {
-    const mlm::follower::Scan scan = toScan(log.records[i]);
+    const mlm::follower::Scan scan = mlm::follower::scanFromRecord(log.records[i]);
     const auto start = std::chrono::steady_clock::now();
     slam.addScan(scan, log.records[i].T_odom_base);
     result.times_ms.push_back(millisecondsSince(start));
@@ -256,7 +235,7 @@ ReplayResult replayGraph(const mlm::LaserLog& log, std::size_t n,
   const std::vector<mlm::follower::StampedPose2> poses = slam.poses();
   for (std::size_t i = 0; i < n; ++i) {
     const mlm::Pose2 T_map_lidar = poses[i].T_map_base * T_base_lidar;
-    mlm::follower::insertScan(result.grid, toScan(log.records[i]), T_map_lidar, config.map);
+    mlm::follower::insertScan(result.grid, mlm::follower::scanFromRecord(log.records[i]), T_map_lidar, config.map);
     result.base_poses.push_back({poses[i].stamp_s, toPose3(poses[i].T_map_base)});
     result.laser_poses.push_back({poses[i].stamp_s, toPose3(T_map_lidar)});
   }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <limits>
 #include <utility>
 
 namespace mlm::follower {
@@ -110,6 +111,26 @@ struct ScanGraphSlam::Target {
   std::vector<Vector2> contour;  // returns joined into lines: the correlative target
   PointMap2d map;                // returns with normals: the ICP target
 };
+
+Scan scanFromRecord(const LaserRecord& record) {
+  Scan scan;
+  scan.stamp_s = record.stamp_s;
+  scan.angle_min_rad = record.angle_min_rad;
+  scan.angle_increment_rad = record.angle_increment_rad;
+  scan.range_min_m = record.range_min_m;
+  scan.range_max_m = record.range_max_m;
+  scan.ranges_m.reserve(record.ranges_m.size());
+  for (const float range : record.ranges_m) {
+    if (!(range > 0.0f)) {
+      scan.ranges_m.push_back(std::numeric_limits<float>::quiet_NaN());
+    } else if (range >= record.range_max_m) {
+      scan.ranges_m.push_back(std::numeric_limits<float>::infinity());
+    } else {
+      scan.ranges_m.push_back(range);
+    }
+  }
+  return scan;
+}
 
 ScanGraphSlam::ScanGraphSlam(ScanGraphConfig config) : config_(std::move(config)) {}
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "multilevel_mapping/common/config.hpp"
+#include "multilevel_mapping/common/laser_log.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
 #include "multilevel_mapping/common/types.hpp"
 #include "multilevel_mapping/follower/correlative_matcher.hpp"
@@ -100,6 +101,10 @@ struct LogMappingConfig {
 void loadLogMappingConfig(ConfigReader& reader, LogMappingConfig& config);
 
 /// One node of the trajectory.
+/// A logged scan as REP 117 ranges: readings at or beyond range_max are "no return" (+inf),
+/// readings <= 0 invalid (NaN); the rest as logged.
+Scan scanFromRecord(const LaserRecord& record);
+
 struct StampedPose2 {
   double stamp_s = 0.0;                  ///< [s] of the scan
   Pose2 T_map_base = Pose2::Identity();  ///< map frame: the base at the first scan
