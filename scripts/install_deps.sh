@@ -20,6 +20,8 @@ PACKAGES=(
   # core libraries
   libeigen3-dev libyaml-cpp-dev libembree-dev libnanoflann-dev libcgal-dev libceres-dev
   nlohmann-json3-dev zlib1g-dev
+  # OpenCV: PNG maps and figures of the base station (core, imgproc, imgcodecs), dnn for the ramp detector
+  libopencv-dev
   # PCL: the ICP/GICP baselines in bench/ (a large install: about 370 packages)
   libpcl-dev
   # tests and benchmarks
