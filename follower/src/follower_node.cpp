@@ -5,6 +5,7 @@
 // With `drive: true` it also drives the robot: frontier exploration of the current level, or
 // a goal from `ramp_goal`, through cmd_vel (see Navigator).
 #include "multilevel_mapping/follower/node_config.hpp"
+#include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
@@ -87,13 +88,7 @@ class FollowerNode {
       acknowledge(msg->header.stamp);
       return;
     }
-    Scan scan;
-    scan.stamp_s = msg->header.stamp.toSec();
-    scan.angle_min_rad = msg->angle_min;
-    scan.angle_increment_rad = msg->angle_increment;
-    scan.range_min_m = msg->range_min;
-    scan.range_max_m = msg->range_max;
-    scan.ranges_m = msg->ranges;
+    Scan scan = fromLaserScanMsg(*msg);
     if (!sync_.addScan(std::move(scan))) {
       ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s is older than the previous one: dropped",
                         config_.robot_id.c_str(), msg->header.stamp.toSec());
@@ -116,17 +111,7 @@ class FollowerNode {
   }
 
   void onImu(const sensor_msgs::Imu::ConstPtr& msg) {
-    Pose3 orientation = Pose3::Identity();
-    const auto& q = msg->orientation;
-    orientation.linear() = Quaternion(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
-    const Vector3 rpy = rollPitchYawOf(orientation);
-    const auto& w = msg->angular_velocity;
-    std::optional<double> gyro_yaw;
-    // An IMU without a gyro marks angular_velocity_covariance[0] = -1 (sensor_msgs/Imu).
-    if (msg->angular_velocity_covariance[0] != -1.0) {
-      gyro_yaw = gyro_yaw_.add(msg->header.stamp.toSec(), Vector3(w.x, w.y, w.z), rpy.x(), rpy.y());
-    }
-    sync_.addAttitude(msg->header.stamp.toSec(), Attitude{rpy.x(), rpy.y(), gyro_yaw});
+    sync_.addAttitude(msg->header.stamp.toSec(), attitudeFromImuMsg(*msg, gyro_yaw_));
     processReady();
   }
 
