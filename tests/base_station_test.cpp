@@ -57,6 +57,8 @@ TEST(BaseStation, ExportsMapsTrajectoriesAndAReportOfWhatWasMeasured) {
     // Estimate in the robot's map frame; ground truth in map, off by 0.1 m in y.
     station.addEstimate("follower", t, makePose3(Vector3(t, 0.0, 0.0), 0, 0, 0));
     station.addGroundTruth("follower", t, makePose3(Vector3(2.0 + t, 1.1, 0.0), 0, 0, 0));
+    // The base station's own localization, 0.05 m off in x.
+    station.addLocalization("follower", t, makePose3(Vector3(2.05 + t, 1.1, 0.0), 0, 0, 0));
   }
   station.addTimings("follower_scan", {1.0, 2.0, 3.0});
   station.addBytesReceived("follower", 1234);
@@ -83,6 +85,14 @@ TEST(BaseStation, ExportsMapsTrajectoriesAndAReportOfWhatWasMeasured) {
   EXPECT_NEAR(ate["y"].as<double>(), 0.1, 1e-9);
   EXPECT_NEAR(ate["xyz"].as<double>(), 0.1, 1e-9);
   EXPECT_EQ(report["robots"]["follower"]["samples"].as<int>(), 10);
+  const YAML::Node localization = report["robots"]["follower"]["localization"];
+  EXPECT_NEAR(localization["ate_rmse_m"]["x"].as<double>(), 0.05, 1e-9);
+  EXPECT_NEAR(localization["ate_rmse_m"]["y"].as<double>(), 0.0, 1e-9);
+  EXPECT_EQ(localization["samples"].as<int>(), 10);
+  EXPECT_EQ(readTum((dir / "trajectories/follower_localization.tum").string()).size(), 10u);
+  for (const char* figure : {"map_level_0.png", "follower_map_level_0.png", "error_over_time.png"}) {
+    EXPECT_GT(fs::file_size(dir / "figures" / figure), 1000u) << figure;
+  }
   EXPECT_EQ(report["robots"]["follower"]["levels_visited"][0].as<int>(), 0);
   EXPECT_EQ(report["bytes_sent"]["follower"].as<int>(), 1234);
   EXPECT_DOUBLE_EQ(report["timings_ms"]["follower_scan"]["median"].as<double>(), 2.0);

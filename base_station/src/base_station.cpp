@@ -1,5 +1,6 @@
 #include "multilevel_mapping/base_station/base_station.hpp"
 
+#include "multilevel_mapping/base_station/figures.hpp"
 #include "multilevel_mapping/base_station/grid_merger.hpp"
 #include "multilevel_mapping/base_station/json_writer.hpp"
 #include "multilevel_mapping/common/errors.hpp"
@@ -50,6 +51,11 @@ void BaseStation::addEstimate(const std::string& robot, double stamp_s,
 
 void BaseStation::addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base) {
   robots_[robot].ground_truth_in_map.push_back({stamp_s, T_map_base});
+}
+
+void BaseStation::addLocalization(const std::string& robot, double stamp_s,
+                                  const Pose3& T_map_base) {
+  robots_[robot].localization_in_map.push_back({stamp_s, T_map_base});
 }
 
 void BaseStation::addTimings(const std::string& module, const std::vector<double>& samples_ms) {
@@ -108,7 +114,8 @@ void BaseStation::exportRun(const std::string& output_dir, const RunInfo& info) 
   fs::create_directories(fs::path(output_dir) / "trajectories", error);
   if (error) throw InputError(output_dir + ": cannot create the output folder: " + error.message());
 
-  for (const auto& [level, merged] : mergeLevels()) {
+  const std::map<LevelId, MergedLevel> merged_levels = mergeLevels();
+  for (const auto& [level, merged] : merged_levels) {
     if (merged.grid.width() == 0 || merged.grid.height() == 0) continue;
     writeMap(merged.grid, (fs::path(output_dir) / ("map_level_" + std::to_string(level) + ".yaml")).string());
   }
@@ -120,7 +127,11 @@ void BaseStation::exportRun(const std::string& output_dir, const RunInfo& info) 
     if (!robot.ground_truth_in_map.empty()) {
       writeTum(robot.ground_truth_in_map, (folder / (name + "_ground_truth.tum")).string());
     }
+    if (!robot.localization_in_map.empty()) {
+      writeTum(robot.localization_in_map, (folder / (name + "_localization.tum")).string());
+    }
   }
+  writeFigures((fs::path(output_dir) / "figures").string(), merged_levels);
   const std::string report_path = (fs::path(output_dir) / "report.json").string();
   // Written to a temporary name first: a reader that waits for report.json never sees half.
   const std::string partial_path = report_path + ".partial";
@@ -131,6 +142,65 @@ void BaseStation::exportRun(const std::string& output_dir, const RunInfo& info) 
   }
   fs::rename(partial_path, report_path, error);
   if (error) throw InputError(report_path + ": cannot write the report: " + error.message());
+}
+
+void BaseStation::writeFigures(const std::string& folder,
+                               const std::map<LevelId, MergedLevel>& merged) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  fs::create_directories(folder, error);
+  if (error) throw InputError(folder + ": cannot create the figures folder: " + error.message());
+  // One hue per robot: the robot's own estimate dark, the base station's localization light.
+  static const std::vector<std::pair<Rgb, Rgb>> kPalette = {
+      {{200, 30, 30}, {255, 150, 40}}, {{30, 60, 200}, {40, 190, 230}},
+      {{140, 40, 170}, {230, 120, 230}}, {{120, 80, 20}, {200, 160, 60}}};
+  const Rgb ground_truth_color{20, 150, 40};
+  std::map<std::string, Trajectory> estimates;
+  for (const auto& [name, robot] : robots_) estimates[name] = estimateInMap(robot);
+
+  std::vector<MapTrace> traces;
+  std::vector<ErrorSeries> errors;
+  std::size_t index = 0;
+  for (const auto& [name, robot] : robots_) {
+    const auto& [own, localized] = kPalette[index++ % kPalette.size()];
+    traces.push_back({name + " ground truth", &robot.ground_truth_in_map, ground_truth_color, true});
+    traces.push_back({name + " estimate", &estimates[name], own, false});
+    traces.push_back({name + " localization", &robot.localization_in_map, localized, false});
+    errors.push_back({name + " estimate",
+                      positionErrorOverTime(estimates[name], robot.ground_truth_in_map,
+                                            config_.ate_max_dt_s),
+                      own});
+    errors.push_back({name + " localization",
+                      positionErrorOverTime(robot.localization_in_map, robot.ground_truth_in_map,
+                                            config_.ate_max_dt_s),
+                      localized});
+  }
+  // Poses within the level band are drawn on a level: half the spacing that tells levels apart.
+  const double band_m = 0.5 * config_.level_tolerance_m;
+  for (const auto& [level, merged_level] : merged) {
+    if (merged_level.grid.width() == 0 || merged_level.grid.height() == 0) continue;
+    writeMapFigure(merged_level.grid, traces, band_m,
+                   (fs::path(folder) / ("map_level_" + std::to_string(level) + ".png")).string());
+  }
+  index = 0;
+  for (const auto& [name, robot] : robots_) {
+    const Rgb own = kPalette[index++ % kPalette.size()].first;
+    if (!robot.T_map_robotmap) continue;
+    for (const auto& [robot_level, grid] : robot.grids) {
+      const auto level = globalLevel(robot, grid);
+      if (!level || grid.width() == 0 || grid.height() == 0) continue;
+      OccupancyGrid in_map = mergeGrids({{&grid, toPose2(*robot.T_map_robotmap)}},
+                                        config_.resolution_m, config_.log_odds);
+      in_map.setLevelHeight(levels_.heightOf(*level));
+      writeMapFigure(in_map,
+                     {{name + " ground truth", &robot.ground_truth_in_map, ground_truth_color, true},
+                      {name + " estimate", &estimates[name], own, false}},
+                     band_m,
+                     (fs::path(folder) / (name + "_map_level_" + std::to_string(*level) + ".png"))
+                         .string());
+    }
+  }
+  writeErrorFigure(errors, (fs::path(folder) / "error_over_time.png").string());
 }
 
 std::string BaseStation::reportJson(const RunInfo& info) {
@@ -153,6 +223,18 @@ std::string BaseStation::reportJson(const RunInfo& info) {
       json.number("xyz", ate->xyz_m);
       json.endObject();
       json.integer("samples", static_cast<long long>(ate->samples));
+    }
+    if (const auto ate = computeAte(robot.localization_in_map, robot.ground_truth_in_map,
+                                    config_.ate_max_dt_s)) {
+      json.beginObject("localization");
+      json.beginObject("ate_rmse_m");
+      json.number("x", ate->x_m);
+      json.number("y", ate->y_m);
+      json.number("z", ate->z_m);
+      json.number("xyz", ate->xyz_m);
+      json.endObject();
+      json.integer("samples", static_cast<long long>(ate->samples));
+      json.endObject();
     }
     std::set<long long> visited;
     for (const auto& [robot_level, grid] : robot.grids) {

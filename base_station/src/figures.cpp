@@ -119,9 +119,9 @@ void writeMapFigure(const OccupancyGrid& grid, const std::vector<MapTrace>& trac
   // 1 m scale bar in the bottom-left corner.
   const int bar_px = static_cast<int>(std::lround(px_per_m));
   const cv::Point bar_start(12, image.rows - 14);
-  cv::line(image, bar_start, bar_start + cv::Point(bar_px, 0), cv::Scalar(0, 0, 160), 3);
+  cv::line(image, bar_start, bar_start + cv::Point(bar_px, 0), cv::Scalar(0, 0, 0), 3);
   cv::putText(image, "1 m", bar_start + cv::Point(bar_px + 6, 5), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              cv::Scalar(0, 0, 160), 1, cv::LINE_AA);
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   writePng(image, path);
 }
 

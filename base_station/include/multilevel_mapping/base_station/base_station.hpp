@@ -53,6 +53,8 @@ class BaseStation {
   /// A pose estimate of the robot in its own map frame.
   void addEstimate(const std::string& robot, double stamp_s, const Pose3& T_robotmap_base);
   void addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base);
+  /// The base station's own Monte Carlo estimate of the robot in `map`.
+  void addLocalization(const std::string& robot, double stamp_s, const Pose3& T_map_base);
   void addTimings(const std::string& module, const std::vector<double>& samples_ms);
   void addBytesReceived(const std::string& robot, std::uint64_t bytes);
 
@@ -60,7 +62,10 @@ class BaseStation {
   std::map<LevelId, MergedLevel> mergeLevels();
 
   /// Writes into `output_dir` (created): map_level_<k>.{pgm,yaml}, trajectories/<robot>_
-  /// {estimate,ground_truth}.tum and report.json. Throws InputError when it cannot write.
+  /// {estimate,localization,ground_truth}.tum, report.json and the PNG figures
+  /// figures/map_level_<k>.png (merged map with every trajectory), figures/<robot>_map_level_<k>
+  /// .png (the robot's own grid) and figures/error_over_time.png. Throws InputError when it
+  /// cannot write.
   void exportRun(const std::string& output_dir, const RunInfo& info);
 
   std::vector<std::string> robots() const;
@@ -71,12 +76,14 @@ class BaseStation {
     std::map<LevelId, OccupancyGrid> grids;   // robot-local level ids, robot map frame
     Trajectory estimate_in_robotmap;
     Trajectory ground_truth_in_map;
+    Trajectory localization_in_map;
     std::uint64_t bytes_received = 0;
   };
   Trajectory estimateInMap(const Robot& robot) const;
   /// Global level of a robot's level, registering it when new; nullopt without a start pose.
   std::optional<LevelId> globalLevel(const Robot& robot, const OccupancyGrid& grid);
   std::string reportJson(const RunInfo& info);
+  void writeFigures(const std::string& folder, const std::map<LevelId, MergedLevel>& merged);
 
   BaseStationConfig config_;
   LevelRegistry levels_;
