@@ -5,12 +5,17 @@ add_library(mlm_base_station_core
   src/json_writer.cpp
   src/base_station.cpp
   src/figures.cpp
+  src/scan_observation.cpp
+  src/scan_relocalizer.cpp
+  src/robot_localizer.cpp
   src/node_config.cpp)
 target_include_directories(mlm_base_station_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # OpenCV only for the PNG figures, inside figures.cpp.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 target_include_directories(mlm_base_station_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(mlm_base_station_core PUBLIC mlm_common PRIVATE ${OpenCV_LIBS})
+target_link_libraries(mlm_base_station_core PUBLIC mlm_common mlm_mcl mlm_follower_core
+                      mlm_correlative_matcher
+                      PRIVATE ${OpenCV_LIBS})
 mlm_target_options(mlm_base_station_core)
 
 mlm_add_gtest(grid_merger_test mlm_base_station_core)
@@ -22,3 +27,5 @@ add_executable(base_station_node src/base_station_node.cpp)
 target_link_libraries(base_station_node PRIVATE mlm_base_station_core mlm_ros_common)
 mlm_target_options(base_station_node)
 include(cmake/map_alignment.cmake)
+include(cmake/mcl.cmake)
+mlm_add_gtest(robot_localizer_test mlm_base_station_core yaml-cpp)

@@ -15,3 +15,29 @@ merger:
   log_odds:
     clamp_min: -2.0
     clamp_max: 3.5
+localization:                 # Monte Carlo localization of the robots in the merged map
+  enabled: true
+  robots: [follower]          # robots localized from their 2D <robot>/scan
+  # level_layout_file: ""     # world file with levels and ramps; set by the launch file
+  max_range_m: 30.0           # scan returns farther than this are not used [m]
+  max_tilt_deg: 1.0           # tilted more than this (on a ramp): odometry only [deg]
+  publish_tf: false           # tf map -> <robot>/odom (our robots publish <robot>/map -> odom)
+  global_without_start_pose: true  # no initial_pose: localize globally once a map exists
+  localizer:
+    scan_matched_hypotheses: true  # seed and inject particles where the scan fits the map
+    relocalize_period_s: 1.0  # at most one whole-map scan match per this sim time [s]
+    mcl:
+      # Odometry noise as amcl's odom_alpha1-4, a few times the simulator's own
+      # (0.002 / 0.0002 / 0.002 / 0.0002).
+      alpha1: 0.01
+      alpha2: 0.001
+      alpha3: 0.01
+      alpha4: 0.001
+      update_min_d_m: 0.05    # filter update after this much travel [m]
+      update_min_a_rad: 0.1   # or this much turning [rad]
+      # 60 beams are not independent: weights are p^0.1, or one particle takes all.
+      likelihood_exponent: 0.1
+      injection_ratio: 0.5    # inject when the fit drops below half its long-term mean
+      likelihood_field:
+        sigma_hit_m: 0.03     # the merged grids are accurate to a cell or two [m]
+        max_range_m: 30.0     # the scanner's range: density of random returns [m]

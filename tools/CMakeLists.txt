@@ -7,4 +7,10 @@ add_executable(mlm_follower_offline follower_offline.cpp)
 target_link_libraries(mlm_follower_offline PRIVATE mlm_sim_core mlm_follower_core yaml-cpp)
 target_compile_definitions(mlm_follower_offline PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mlm_target_options(mlm_follower_offline)
+
+add_executable(mlm_localize_offline localize_offline.cpp)
+target_link_libraries(mlm_localize_offline PRIVATE mlm_base_station_core mlm_sim_core mlm_follower_core
+                      yaml-cpp)
+target_compile_definitions(mlm_localize_offline PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+mlm_target_options(mlm_localize_offline)
 include(cmake/log_replay.cmake)

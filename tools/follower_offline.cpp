@@ -10,7 +10,7 @@
 #include "multilevel_mapping/follower/node_config.hpp"
 #include "multilevel_mapping/sim/node_config.hpp"
 #include "multilevel_mapping/sim/simulator.hpp"
-
+#include "sim_scan_input.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -110,20 +110,8 @@ int run(const Options& options) {
         const mlm::Vector3 rpy = mlm::rollPitchYawOf(frame.T_world_base);
         T_world_map = mlm::makePose3(frame.T_world_base.translation(), 0.0, 0.0, rpy.z());
       }
-      mlm::follower::SyncedScan input;
-      input.scan.stamp_s = frame.stamp_s;
-      input.scan.angle_min_rad = frame.scan->angle_min_rad;
-      input.scan.angle_increment_rad = frame.scan->angle_increment_rad;
-      input.scan.range_min_m = frame.scan->range_min_m;
-      input.scan.range_max_m = frame.scan->range_max_m;
-      input.scan.ranges_m = frame.scan->ranges_m;
-      input.T_odom_base = frame.T_odom_base;
-      mlm::Pose3 imu = mlm::Pose3::Identity();
-      imu.linear() = frame.imu.orientation.normalized().toRotationMatrix();
-      const mlm::Vector3 rpy = mlm::rollPitchYawOf(imu);
-      input.attitude = {rpy.x(), rpy.y(),
-                        gyro_yaw.add(frame.stamp_s, frame.imu.angular_velocity_radps, rpy.x(),
-                                     rpy.y())};
+      const mlm::follower::SyncedScan input = mlm::tools::syncedScanOf(frame, gyro_yaw);
+      const mlm::Vector3 rpy(input.attitude.roll_rad, input.attitude.pitch_rad, 0.0);
       const auto start = std::chrono::steady_clock::now();
       const mlm::follower::ScanResult result = mapper.processScan(input);
       times_ms.push_back(std::chrono::duration<double, std::milli>(

@@ -1,6 +1,24 @@
 #include "multilevel_mapping/base_station/node_config.hpp"
 
+#include <cmath>
+
 namespace mlm::base_station {
+
+void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& config) {
+  reader.get("enabled", config.enabled);
+  reader.get("robots", config.robots);
+  reader.get("level_layout_file", config.level_layout_file);
+  reader.get("max_range_m", config.observation.max_range_m);
+  double max_tilt_deg = config.observation.max_tilt_rad * 180.0 / M_PI;
+  reader.get("max_tilt_deg", max_tilt_deg);
+  config.observation.max_tilt_rad = max_tilt_deg * M_PI / 180.0;
+  reader.get("publish_tf", config.publish_tf);
+  reader.get("global_without_start_pose", config.global_without_start_pose);
+  reader.getSection("localizer", config.localizer, loadRobotLocalizerConfig);
+  reader.rejectUnknownKeys();
+  if (!(config.observation.max_range_m > 0.0)) reader.fail("max_range_m", "must be positive");
+  if (!(max_tilt_deg > 0.0)) reader.fail("max_tilt_deg", "must be positive");
+}
 
 void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& config) {
   reader.get("robots", config.robots);
@@ -17,6 +35,7 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
     loadBaseStationConfig(merger, config.core);
     merger.rejectUnknownKeys();
   }
+  reader.getSection("localization", config.localization, loadLocalizationNodeConfig);
   reader.rejectUnknownKeys();
   if (config.robots.empty()) reader.fail("robots", "list at least one robot namespace");
   if (!(config.merge_period_s > 0.0)) reader.fail("merge_period_s", "must be positive");

@@ -3,11 +3,29 @@
 #pragma once
 
 #include "multilevel_mapping/base_station/base_station.hpp"
+#include "multilevel_mapping/base_station/robot_localizer.hpp"
+#include "multilevel_mapping/base_station/scan_observation.hpp"
 
 #include <string>
 #include <vector>
 
 namespace mlm::base_station {
+
+/// The base station's Monte Carlo localization of the robots in the merged map.
+struct LocalizationNodeConfig {
+  bool enabled = true;                          ///< run it at all
+  std::vector<std::string> robots{"follower"};  ///< robots localized from their 2D `scan`
+  /// World file whose `levels` and `ramps` say where particles may change level ("": every
+  /// merged level is its own place and no particle changes level).
+  std::string level_layout_file;
+  ScanObservationConfig observation;  ///< keys max_range_m, max_tilt_deg
+  /// Publish tf map -> <robot>/odom as amcl does. Off by default: the robots of this stack
+  /// publish <robot>/map -> <robot>/odom themselves, and a frame has one parent in tf.
+  bool publish_tf = false;
+  /// Without a start pose on <robot>/initial_pose, localize globally once a map exists.
+  bool global_without_start_pose = true;
+  RobotLocalizerConfig localizer;  ///< section `localizer`
+};
 
 struct BaseStationNodeConfig {
   std::vector<std::string> robots{"follower"};  ///< robot namespaces to listen to
@@ -15,12 +33,16 @@ struct BaseStationNodeConfig {
   std::string output_dir = "output/run";        ///< where the run is exported
   std::string world;                  ///< world name for the report ("": from /sim/status)
   int seed = -1;                      ///< seed for the report (< 0: from /sim/status)
-  double merge_period_s = 2.0;        ///< wall time between merged-map publications [s]
+  double merge_period_s = 2.0;        ///< sim time between merges (and their publication) [s]
   bool finish_on_sim_done = true;     ///< export when /sim/status says done
   bool exit_when_done = false;        ///< shut down after that export
   double final_data_timeout_s = 15.0; ///< wall time to wait for the robots' last grids [s]
   BaseStationConfig core;             ///< section `merger`
+  LocalizationNodeConfig localization;  ///< section `localization`
 };
+
+/// Reads the keys of LocalizationNodeConfig; throws InputError on an unknown key or a bad value.
+void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& config);
 
 /// Reads every key; throws InputError on an unknown key or a bad value.
 void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& config);

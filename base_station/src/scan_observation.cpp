@@ -1,0 +1,28 @@
+#include "multilevel_mapping/base_station/scan_observation.hpp"
+
+#include "multilevel_mapping/follower/scan_matcher.hpp"
+
+#include <cmath>
+
+namespace mlm::base_station {
+
+Observation observationFromScan(const follower::Scan& scan, const follower::Attitude& attitude,
+                                const Pose3& T_base_lidar, const ScanObservationConfig& config) {
+  Observation observation;
+  observation.sensor_in_base = T_base_lidar.translation().head<2>();
+  if (std::abs(attitude.roll_rad) > config.max_tilt_rad ||
+      std::abs(attitude.pitch_rad) > config.max_tilt_rad) {
+    return observation;
+  }
+  follower::ScanPointsConfig points;
+  points.max_range_m = config.max_range_m;
+  points.normal_half_window = 0;  // the likelihood field needs no normals
+  points.voxel_size_m = 0.0;      // the localizer subsamples its beams itself
+  for (const follower::ScanPoint& point :
+       follower::scanToPoints(scan, T_base_lidar, attitude, points)) {
+    observation.endpoints_in_base.push_back(point.position);
+  }
+  return observation;
+}
+
+}  // namespace mlm::base_station
