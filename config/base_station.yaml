@@ -15,6 +15,12 @@ merger:
   log_odds:
     clamp_min: -2.0
     clamp_max: 3.5
+  align_unknown_starts: true  # place robots without a start pose by aligning their map
+  verify_known_starts: false  # also align robots with a start pose and report the error (eval)
+  align_retry_period_s: 10.0  # sim time between tries of a robot not yet aligned [s]
+  alignment:                  # alignMaps (Hough spectrum + wall correlation + ICP)
+    min_acceptance: 0.9       # merged only at acceptance index w >= this
+    min_wall_agreement: 0.8   # and when this share of walls lies on the other map's walls
 localization:                 # Monte Carlo localization of the robots in the merged map
   enabled: true
   robots: [follower]          # robots localized from their 2D <robot>/scan

@@ -1,14 +1,18 @@
-<!-- The base station: merges the robots' per-level grids and exports the run. -->
+<!-- The base station: merges the robots' per-level grids, localizes the robots in them and
+     exports the run. level_layout_file: a world file whose levels and ramps tell the localizer
+     where a robot can change level ("" : none). -->
 <launch>
   <arg name="robots" default="[follower]"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/run"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="config" default="$(find multilevel_mapping)/config/base_station.yaml"/>
+  <arg name="level_layout_file" default=""/>
   <node pkg="multilevel_mapping" type="base_station_node" name="base_station" output="screen"
         required="$(arg exit_when_done)">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam param="robots" subst_value="true">$(arg robots)</rosparam>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
+    <param name="localization/level_layout_file" value="$(arg level_layout_file)"/>
   </node>
 </launch>

@@ -31,6 +31,7 @@
     <arg name="robots" value="[follower]"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+    <arg name="level_layout_file" value="$(arg world_file)"/>
   </include>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find multilevel_mapping)/launch/demo.rviz"/>

@@ -29,6 +29,14 @@ def main(out_path, report_paths):
                 robot.get("samples", "-"),
                 ",".join(str(level) for level in robot.get("levels_visited", [])) or "-",
                 fmt(report.get("sim_time_s"), 1), fmt(report.get("wall_time_s"), 1)))
+            mcl_block = robot.get("localization")
+            if mcl_block:
+                mcl = mcl_block.get("ate_rmse_m", {})
+                lines.append("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+                    report.get("world", "?"), report.get("seed", "-"), name + " (MCL)",
+                    fmt(mcl.get("x")), fmt(mcl.get("y")), fmt(mcl.get("z")), fmt(mcl.get("xyz")),
+                    mcl_block.get("samples", "-"), "-", fmt(report.get("sim_time_s"), 1),
+                    fmt(report.get("wall_time_s"), 1)))
         for level, figures in sorted(report.get("map", {}).items()):
             map_lines.append("| {} | {} | {} | {} | {} |".format(
                 report.get("world", "?"), level, figures["occupied_cells"],

@@ -21,6 +21,14 @@ def main(path):
         print(f"{name:<12} {cell('x'):>10} {cell('y'):>10} {cell('z'):>10} {cell('xyz'):>12} "
               f"{robot.get('samples', '-'):>7} {levels:>8} "
               f"{(f'{sent / 1000:.0f}' if sent is not None else '-'):>9}")
+        # The base station's Monte Carlo localization of the robot in the merged map.
+        localization = robot.get("localization")
+        if localization:
+            mcl = localization.get("ate_rmse_m", {})
+            mcell = lambda key: f"{mcl[key]:.3f}" if key in mcl else "-"
+            label = f"{name} (MCL)"
+            print(f"{label:<12} {mcell('x'):>10} {mcell('y'):>10} {mcell('z'):>10} "
+                  f"{mcell('xyz'):>12} {localization.get('samples', '-'):>7}")
     for level, figures in sorted(report.get("map", {}).items()):
         print(f"map level {level}: {figures['occupied_cells']} occupied cells, "
               f"{100 * figures['occupied_within_0_1m_of_wall']:.1f} % within 0.1 m and "

@@ -1,10 +1,14 @@
 #include "multilevel_mapping/base_station/base_station.hpp"
+#include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/map_io.hpp"
 #include "multilevel_mapping/common/trajectory.hpp"
+#include "mcl_test_world.hpp"
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 
 namespace mlm::base_station {
@@ -106,6 +110,293 @@ TEST(BaseStation, ExportsMapsTrajectoriesAndAReportOfWhatWasMeasured) {
 TEST(BaseStation, ExportIntoAnUnwritablePlaceIsAnInputError) {
   BaseStation station{BaseStationConfig{}};
   EXPECT_THROW(station.exportRun("/proc/mlm_cannot_write_here", RunInfo{}), InputError);
+}
+
+// --- Unknown-start merging: a floor plan seen by robots whose map frames lie anywhere. ---
+
+using test::Segment;
+
+// Rooms off a corridor, doors in every room wall and a few boxes (no symmetry), inside
+// [0, 16] x [0, 10].
+std::vector<Segment> officeWalls() {
+  std::vector<Segment> walls;
+  const auto add = [&](double x0, double y0, double x1, double y1) {
+    walls.push_back({Vector2(x0, y0), Vector2(x1, y1)});
+  };
+  add(0, 0, 16, 0); add(16, 0, 16, 10); add(16, 10, 0, 10); add(0, 10, 0, 0);
+  add(0, 4, 1.5, 4); add(2.5, 4, 5.5, 4); add(6.5, 4, 9, 4); add(10, 4, 16, 4);
+  add(0, 6, 3, 6); add(4, 6, 11, 6); add(12, 6, 14.5, 6); add(15.5, 6, 16, 6);
+  add(3, 0, 3, 4); add(7, 0, 7, 4); add(12, 0, 12, 2.5);
+  add(5, 6, 5, 10); add(8.5, 6, 8.5, 8); add(8.5, 9, 8.5, 10); add(13, 6, 13, 10);
+  add(1, 1, 2, 1); add(2, 1, 2, 2); add(9.5, 8, 10.5, 8); add(10.5, 8, 10.5, 8.6);
+  add(14, 1, 15, 1.5);
+  return walls;
+}
+
+// A hall with slanted walls inside [0, 12] x [0, 12], nothing like the office.
+std::vector<Segment> otherWalls() {
+  std::vector<Segment> walls = test::box(0, 0, 12, 12);
+  for (const auto& [x0, y0, x1, y1] : std::vector<std::array<double, 4>>{
+           {2, 2, 6, 5}, {7, 9, 10, 3}, {1, 8, 4, 11}, {8, 1, 11, 1.5}}) {
+    walls.push_back({Vector2(x0, y0), Vector2(x1, y1)});
+  }
+  return walls;
+}
+
+// A robot's start-level grid: the grid frame at `origin` in the robot's map frame, which lies at
+// T_world_robotmap. Cells whose centre (in the world) lies in [seen_min, seen_max] see the plan:
+// near a wall occupied, inside [inside_min, inside_max] free; the rest unknown.
+OccupancyGrid robotGrid(const std::vector<Segment>& walls, const Pose2& T_world_robotmap,
+                        const Pose2& origin, int size, const Vector2& seen_min,
+                        const Vector2& seen_max, const Vector2& inside_max,
+                        double resolution = 0.05) {
+  OccupancyGrid grid(resolution, size, size, origin);
+  const Pose2 T_world_grid = T_world_robotmap * origin;
+  for (int row = 0; row < size; ++row) {
+    for (int col = 0; col < size; ++col) {
+      const Vector2 p = T_world_grid * Vector2((col + 0.5) * resolution, (row + 0.5) * resolution);
+      if ((p.array() < seen_min.array()).any() || (p.array() > seen_max.array()).any()) continue;
+      double nearest = INFINITY;
+      for (const Segment& wall : walls) {
+        nearest = std::min(nearest, test::distanceToSegment(p, wall));
+      }
+      if (nearest < 0.6 * resolution) {
+        grid.setLogOdds(CellIndex(col, row), 3.5f);
+      } else if ((p.array() > 0.0).all() && (p.array() < inside_max.array()).all()) {
+        grid.setLogOdds(CellIndex(col, row), -2.0f);
+      }
+    }
+  }
+  return grid;
+}
+
+// Robot a starts at 1 m height with a known pose and sees the west of the office; robot b's map
+// frame is turned by 70 degrees and shifted, and b sees the east (half of it in common).
+const Pose3 kTruthA = makePose3(Vector3(-0.5, -0.5, 1.0), 0, 0, 0);
+const Pose2 kTruthB = makePose2(10.75, 5.0, 70.0 * M_PI / 180.0) * makePose2(-4.0, -3.0, 0.0);
+
+OccupancyGrid gridA() {
+  return robotGrid(officeWalls(), toPose2(kTruthA), Pose2::Identity(), 240, Vector2(-1, -1),
+                   Vector2(11, 11), Vector2(16, 10));
+}
+
+OccupancyGrid gridB(double resolution = 0.05) {
+  const int size = static_cast<int>(std::lround(15.0 / resolution));
+  return robotGrid(officeWalls(), kTruthB, makePose2(-3.5, -4.5, 0.0), size, Vector2(5, -1),
+                   Vector2(17, 11), Vector2(16, 10), resolution);
+}
+
+OccupancyGrid unrelatedGrid() {
+  return robotGrid(otherWalls(), makePose2(-0.5, -0.5, 0.0), Pose2::Identity(), 260,
+                   Vector2(-1, -1), Vector2(13, 13), Vector2(12, 12));
+}
+
+// Errors of T_map_robotmap against the truth: yaw [deg] and the shift of b's grid centre [cells].
+double yawErrorDeg(const Pose3& estimate, const Pose2& truth) {
+  return std::abs(yawOf(truth.inverse() * toPose2(estimate))) * 180.0 / M_PI;
+}
+double shiftErrorCells(const Pose3& estimate, const Pose2& truth) {
+  const Vector2 centre = makePose2(-3.5, -4.5, 0.0) * Vector2(7.5, 7.5);
+  return (toPose2(estimate) * centre - truth * centre).norm() / 0.05;
+}
+
+bool occupiedNear(const OccupancyGrid& grid, const Vector2& point_in_map) {
+  for (double dx : {-0.05, 0.0, 0.05}) {
+    for (double dy : {-0.05, 0.0, 0.05}) {
+      const auto cell = grid.cellAt(point_in_map + Vector2(dx, dy));
+      if (cell && grid.state(*cell) == CellState::kOccupied) return true;
+    }
+  }
+  return false;
+}
+
+const MergeStatus* statusOf(const std::vector<MergeStatus>& statuses, const std::string& robot) {
+  for (const MergeStatus& status : statuses) {
+    if (status.robot == robot) return &status;
+  }
+  return nullptr;
+}
+
+TEST(BaseStationAlignment, PlacesARobotWithoutAStartPoseAndLeavesAnUnrelatedOneOut) {
+  BaseStation station{BaseStationConfig{}};
+  station.setRobotPose("a", kTruthA);
+  station.updateGrid("a", 0, gridA());
+  station.updateGrid("b", 0, gridB());
+  station.updateGrid("c", 0, unrelatedGrid());
+  // The east wall (x = 16) is seen by b only.
+  EXPECT_FALSE(occupiedNear(station.mergeLevels().at(0).grid, Vector2(16.0, 5.0)));
+  EXPECT_TRUE(station.mergeStatus().empty());
+
+  station.alignUnknownRobots(0.0);
+  const auto T_map_bmap = station.robotPose("b");
+  ASSERT_TRUE(T_map_bmap.has_value());
+  EXPECT_LT(yawErrorDeg(*T_map_bmap, kTruthB), 1.0);
+  EXPECT_LT(shiftErrorCells(*T_map_bmap, kTruthB), 2.0);
+  EXPECT_NEAR(T_map_bmap->translation().z(), 1.0, 1e-9);  // b's level 0 is a's level 0
+  EXPECT_FALSE(station.robotPose("c").has_value());
+
+  const std::vector<MergeStatus> statuses = station.mergeStatus();
+  ASSERT_EQ(statuses.size(), 2u);  // a's start is known and not verified by default
+  const MergeStatus* b = statusOf(statuses, "b");
+  ASSERT_NE(b, nullptr);
+  EXPECT_TRUE(b->merged) << b->reason;
+  EXPECT_FALSE(b->known_start);
+  EXPECT_GE(b->acceptance_index, 0.9);
+  EXPECT_GT(b->hypotheses, 0);
+  EXPECT_TRUE(b->reason.empty());
+  EXPECT_FALSE(b->rotation_error_deg.has_value());
+  EXPECT_EQ(b->level, 0);
+  const MergeStatus* c = statusOf(statuses, "c");
+  ASSERT_NE(c, nullptr);
+  EXPECT_FALSE(c->merged);
+  EXPECT_FALSE(c->reason.empty());
+
+  const auto merged = station.mergeLevels();
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_TRUE(occupiedNear(merged.at(0).grid, Vector2(16.0, 5.0)));
+  EXPECT_TRUE(occupiedNear(merged.at(0).grid, Vector2(0.0, 5.0)));  // a's west wall
+
+  const fs::path dir = freshDir("merge");
+  station.exportRun(dir.string(), RunInfo{});
+  const YAML::Node merge = YAML::LoadFile((dir / "report.json").string())["merge"];
+  ASSERT_TRUE(merge.IsDefined());
+  EXPECT_EQ(merge["pairs"].as<int>(), 2);
+  EXPECT_EQ(merge["merged"].as<int>(), 1);
+  const YAML::Node report_b = merge["robots"]["b"];
+  EXPECT_GE(report_b["acceptance_index"].as<double>(), 0.9);
+  EXPECT_GT(report_b["hypotheses"].as<int>(), 0);
+  EXPECT_FALSE(report_b["known_start"].as<bool>());
+  EXPECT_FALSE(report_b["reason"].IsDefined());
+  EXPECT_FALSE(report_b["rotation_error_deg"].IsDefined());  // not measured: absent
+  EXPECT_FALSE(report_b["translation_error_cells"].IsDefined());
+  EXPECT_FALSE(merge["robots"]["c"]["reason"].as<std::string>().empty());
+  EXPECT_FALSE(merge["robots"]["a"].IsDefined());
+}
+
+TEST(BaseStationAlignment, RetriesARejectedRobotOnlyAfterThePeriodAndWithANewGrid) {
+  BaseStationConfig config;
+  config.align_retry_period_s = 10.0;
+  BaseStation station{config};
+  station.setRobotPose("a", kTruthA);
+  station.updateGrid("a", 0, gridA());
+  station.updateGrid("b", 0, unrelatedGrid());
+  station.alignUnknownRobots(0.0);
+  ASSERT_EQ(station.mergeStatus().size(), 1u);
+  EXPECT_FALSE(station.mergeStatus()[0].merged);
+
+  station.updateGrid("b", 0, gridB());
+  station.alignUnknownRobots(5.0);  // too soon
+  EXPECT_FALSE(station.robotPose("b").has_value());
+  station.alignUnknownRobots(10.5);
+  const auto T_map_bmap = station.robotPose("b");
+  ASSERT_TRUE(T_map_bmap.has_value());
+  EXPECT_LT(yawErrorDeg(*T_map_bmap, kTruthB), 1.0);
+
+  // Accepted is final: a later grid does not move the robot.
+  station.updateGrid("b", 0, unrelatedGrid());
+  station.alignUnknownRobots(100.0);
+  EXPECT_TRUE(station.robotPose("b")->isApprox(*T_map_bmap));
+  EXPECT_TRUE(station.mergeStatus()[0].merged);
+}
+
+TEST(BaseStationAlignment, VerifiesKnownStartsAgainstTheOtherKnownStarts) {
+  BaseStationConfig config;
+  config.verify_known_starts = true;
+  BaseStation station{config};
+  const Pose3 truth_b = makePose3(
+      Vector3(kTruthB.translation().x(), kTruthB.translation().y(), 1.0), 0, 0, yawOf(kTruthB));
+  station.setRobotPose("a", kTruthA);
+  station.updateGrid("a", 0, gridA());
+  station.setRobotPose("b", truth_b);
+  station.updateGrid("b", 0, gridB());
+  station.alignUnknownRobots(0.0);
+
+  const std::vector<MergeStatus> statuses = station.mergeStatus();
+  ASSERT_EQ(statuses.size(), 2u);
+  for (const MergeStatus& status : statuses) {
+    EXPECT_TRUE(status.known_start) << status.robot;
+    EXPECT_TRUE(status.merged) << status.robot << ": " << status.reason;
+    ASSERT_TRUE(status.rotation_error_deg.has_value()) << status.robot;
+    ASSERT_TRUE(status.translation_error_cells.has_value()) << status.robot;
+    EXPECT_LT(*status.rotation_error_deg, 1.0) << status.robot;
+    EXPECT_LT(*status.translation_error_cells, 2.0) << status.robot;
+  }
+  EXPECT_TRUE(station.robotPose("b")->isApprox(truth_b));  // a check never moves a known start
+
+  const fs::path dir = freshDir("verify");
+  station.exportRun(dir.string(), RunInfo{});
+  const YAML::Node merge = YAML::LoadFile((dir / "report.json").string())["merge"];
+  EXPECT_EQ(merge["pairs"].as<int>(), 2);
+  EXPECT_EQ(merge["merged"].as<int>(), 2);
+  EXPECT_TRUE(merge["robots"]["b"]["known_start"].as<bool>());
+  EXPECT_LT(merge["robots"]["b"]["rotation_error_deg"].as<double>(), 1.0);
+  EXPECT_LT(merge["robots"]["b"]["translation_error_cells"].as<double>(), 2.0);
+}
+
+TEST(BaseStationAlignment, BadGridsGiveAReasonAndKeepTheMergedMapOfTheOthers) {
+  BaseStation station{BaseStationConfig{}};
+  station.setRobotPose("a", kTruthA);
+  station.updateGrid("a", 0, gridA());
+  station.updateGrid("coarse", 0, gridB(0.1));
+  station.updateGrid("empty", 0, OccupancyGrid(0.05, 0, 0, Pose2::Identity()));
+  station.updateGrid("unknown", 0, OccupancyGrid(0.05, 100, 100, Pose2::Identity()));
+  station.alignUnknownRobots(0.0);
+
+  const std::vector<MergeStatus> statuses = station.mergeStatus();
+  ASSERT_EQ(statuses.size(), 3u);
+  for (const MergeStatus& status : statuses) {
+    EXPECT_FALSE(status.merged) << status.robot;
+    EXPECT_FALSE(status.reason.empty()) << status.robot;
+    EXPECT_FALSE(station.robotPose(status.robot).has_value()) << status.robot;
+  }
+  EXPECT_NE(statusOf(statuses, "coarse")->reason.find("resolution"), std::string::npos);
+  EXPECT_NE(statusOf(statuses, "empty")->reason.find("empty"), std::string::npos);
+  const auto merged = station.mergeLevels();
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_TRUE(occupiedNear(merged.at(0).grid, Vector2(0.0, 5.0)));
+}
+
+TEST(BaseStationAlignment, NothingToAlignAgainstIsNotATry) {
+  BaseStation station{BaseStationConfig{}};
+  station.updateGrid("b", 0, gridB());
+  station.alignUnknownRobots(0.0);
+  EXPECT_TRUE(station.mergeStatus().empty());
+  EXPECT_TRUE(station.mergeLevels().empty());
+
+  BaseStationConfig off;
+  off.align_unknown_starts = false;
+  BaseStation disabled{off};
+  disabled.setRobotPose("a", kTruthA);
+  disabled.updateGrid("a", 0, gridA());
+  disabled.updateGrid("b", 0, gridB());
+  disabled.alignUnknownRobots(0.0);
+  EXPECT_TRUE(disabled.mergeStatus().empty());
+  EXPECT_FALSE(disabled.robotPose("b").has_value());
+  const fs::path dir = freshDir("no_merge");
+  disabled.exportRun(dir.string(), RunInfo{});
+  EXPECT_FALSE(YAML::LoadFile((dir / "report.json").string())["merge"].IsDefined());
+}
+
+TEST(BaseStationAlignment, LoadsTheAlignmentSectionAndRejectsItsUnknownKeys) {
+  ConfigReader reader(YAML::Load("{resolution_m: 0.05, align_unknown_starts: false, "
+                                 "verify_known_starts: true, align_retry_period_s: 3.0, "
+                                 "alignment: {min_acceptance: 0.95, angle_bins: 180}}"),
+                      "test");
+  BaseStationConfig config;
+  loadBaseStationConfig(reader, config);
+  reader.rejectUnknownKeys();
+  EXPECT_FALSE(config.align_unknown_starts);
+  EXPECT_TRUE(config.verify_known_starts);
+  EXPECT_DOUBLE_EQ(config.align_retry_period_s, 3.0);
+  EXPECT_DOUBLE_EQ(config.alignment.min_acceptance, 0.95);
+  EXPECT_EQ(config.alignment.angle_bins, 180);
+
+  for (const char* bad : {"{alignment: {min_acceptance: 0.9, nope: 1}}",
+                          "{align_retry_period_s: -1.0}"}) {
+    ConfigReader bad_reader(YAML::Load(bad), "test");
+    BaseStationConfig ignored;
+    EXPECT_THROW(loadBaseStationConfig(bad_reader, ignored), InputError) << bad;
+  }
 }
 
 }  // namespace

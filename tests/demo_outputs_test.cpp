@@ -30,6 +30,9 @@ struct Params {
   double min_on_wall_fraction = 0.9;
   bool check_map = true;                 ///< check the level-0 map against the world's walls
   double max_ate_xy_m = 0.0;             ///< the follower's ATE RMSE in x and in y (0: unchecked)
+  /// The base station's Monte Carlo localization of the follower: ATE RMSE in x and in y
+  /// (0: unchecked).
+  double max_localization_ate_xy_m = 0.0;
 };
 Params g_params;
 
@@ -136,6 +139,26 @@ TEST_F(DemoOutputs, ReportAteMatchesTheExportedTrajectories) {
   }
 }
 
+TEST_F(DemoOutputs, LocalizationInTheMergedMapIsAccurate) {
+  if (!(g_params.max_localization_ate_xy_m > 0.0)) GTEST_SKIP() << "not checked in this test";
+  ASSERT_TRUE(fs::exists(out("report.json")));
+  const YAML::Node report =
+      YAML::LoadFile(out("report.json").string())["robots"]["follower"]["localization"];
+  ASSERT_TRUE(report.IsDefined()) << "report.json has no localization of the follower";
+  const mlm::Trajectory localized =
+      mlm::readTum(out("trajectories/follower_localization.tum").string());
+  const mlm::Trajectory truth = mlm::readTum(out("trajectories/follower_ground_truth.tum").string());
+  std::size_t samples = 0;
+  const auto rmse = independentAte(localized, truth, &samples);
+  ASSERT_GT(samples, 100u);
+  EXPECT_EQ(report["samples"].as<std::size_t>(), samples);
+  EXPECT_NEAR(report["ate_rmse_m"]["x"].as<double>(), rmse[0], 1e-6);
+  std::printf("[ demo ] follower localization ATE RMSE x %.3f y %.3f z %.3f m over %zu poses\n",
+              rmse[0], rmse[1], rmse[2], samples);
+  EXPECT_LE(rmse[0], g_params.max_localization_ate_xy_m) << "localization ATE RMSE in x";
+  EXPECT_LE(rmse[1], g_params.max_localization_ate_xy_m) << "localization ATE RMSE in y";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -151,6 +174,8 @@ int main(int argc, char** argv) {
                    g_params.min_on_wall_fraction);
   private_nh.param("check_map", g_params.check_map, g_params.check_map);
   private_nh.param("max_ate_xy_m", g_params.max_ate_xy_m, g_params.max_ate_xy_m);
+  private_nh.param("max_localization_ate_xy_m", g_params.max_localization_ate_xy_m,
+                   g_params.max_localization_ate_xy_m);
   // A report left by an earlier run would pass for this one's: start from an empty folder. The
   // base station writes nothing before the run ends, so this races with nothing.
   std::error_code ignored;

@@ -1,4 +1,5 @@
 #include "multilevel_mapping/base_station/robot_localizer.hpp"
+#include "multilevel_mapping/base_station/scan_observation.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 
 #include "mcl_test_world.hpp"
@@ -90,6 +91,38 @@ TEST_F(RobotLocalizerTest, RecoversWhenItsBeliefIsWrong) {
   ASSERT_TRUE(found.has_value());
   EXPECT_LT(*found - 21, 100u);
   EXPECT_LT(positionError(*localizer_.estimate(), truth.back()), 0.1);
+}
+
+TEST(ScanObservation, EndpointsInBaseWithinRangeAndNoneWhenTilted) {
+  follower::Scan scan;
+  scan.angle_min_rad = 0.0;
+  scan.angle_increment_rad = M_PI / 2;
+  scan.range_min_m = 0.1;
+  scan.range_max_m = 30.0;
+  scan.ranges_m = {2.0f, 20.0f, std::numeric_limits<float>::infinity(), 3.0f};
+  const Pose3 T_base_lidar = makePose3(Vector3(0.2, 0.0, 0.3), 0, 0, 0);
+  ScanObservationConfig config;
+  config.max_range_m = 10.0;
+  const Observation level = observationFromScan(scan, {0.0, 0.0, std::nullopt}, T_base_lidar, config);
+  ASSERT_EQ(level.endpoints_in_base.size(), 2u);  // 20 m is beyond 10 m, +inf is no return
+  EXPECT_NEAR(level.endpoints_in_base[0].x(), 2.2, 1e-9);
+  EXPECT_NEAR(level.endpoints_in_base[1].y(), -3.0, 1e-9);
+  EXPECT_NEAR(level.sensor_in_base.x(), 0.2, 1e-12);
+  const Observation tilted =
+      observationFromScan(scan, {0.0, 2.0 * config.max_tilt_rad, std::nullopt}, T_base_lidar, config);
+  EXPECT_TRUE(tilted.endpoints_in_base.empty());
+}
+
+TEST(HorizontalOdometry, ScalesTheStepsByTheCosineOfThePitch) {
+  HorizontalOdometry odometry;
+  const Pose2 start = makePose2(1.0, 2.0, M_PI / 2);
+  EXPECT_TRUE(odometry.update(start, 0.0).isApprox(start));
+  // 1 m along an 11.31 degree ramp (heading +y) is 0.9806 m of horizontal travel.
+  const double pitch = std::atan(0.2);
+  const Pose2 horizontal = odometry.update(start * makePose2(1.0, 0.0, 0.0), -pitch);
+  EXPECT_NEAR(horizontal.translation().x(), 1.0, 1e-9);
+  EXPECT_NEAR(horizontal.translation().y(), 2.0 + std::cos(pitch), 1e-9);
+  EXPECT_NEAR(yawOf(horizontal), M_PI / 2, 1e-12);
 }
 
 TEST(RobotLocalizerConfig, LoaderReadsAndRejects) {

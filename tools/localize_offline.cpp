@@ -58,7 +58,7 @@ std::string worldPath(const std::string& world) {
 }
 
 struct Record {
-  follower::SyncedScan input;
+  follower::SyncedScan input;  // T_odom_base: horizontal odometry (see HorizontalOdometry)
   Pose3 truth;
 };
 
@@ -86,6 +86,7 @@ MappedRun mapWorld(const Options& options, sim::World world) {
   follower::FollowerMapper mapper(node.mapper);
   sim::Simulator simulator(world, sim_node.sim);
   follower::GyroYawIntegrator gyro_yaw;
+  base_station::HorizontalOdometry horizontal;
   std::optional<Pose3> T_world_map;
   while (!simulator.done()) {
     for (const sim::RobotFrame& frame : simulator.step()) {
@@ -96,6 +97,8 @@ MappedRun mapWorld(const Options& options, sim::World world) {
       }
       Record record{tools::syncedScanOf(frame, gyro_yaw), frame.T_world_base};
       mapper.processScan(record.input);
+      record.input.T_odom_base =
+          horizontal.update(record.input.T_odom_base, record.input.attitude.pitch_rad);
       run.records.push_back(std::move(record));
     }
   }

@@ -7,6 +7,7 @@
 #include "multilevel_mapping/common/map_io.hpp"
 #include "multilevel_mapping/common/metrics.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -23,15 +24,25 @@ void loadBaseStationConfig(ConfigReader& reader, BaseStationConfig& config) {
     log_odds.get("clamp_max", config.log_odds.clamp_max);
     log_odds.rejectUnknownKeys();
   }
+  reader.get("align_unknown_starts", config.align_unknown_starts);
+  reader.get("verify_known_starts", config.verify_known_starts);
+  reader.get("align_retry_period_s", config.align_retry_period_s);
+  reader.getSection("alignment", config.alignment, loadMapAlignmentConfig);
   if (!(config.resolution_m > 0.0)) reader.fail("resolution_m", "must be positive");
   if (!(config.level_tolerance_m > 0.0)) reader.fail("level_tolerance_m", "must be positive");
+  if (!(config.align_retry_period_s >= 0.0)) {
+    reader.fail("align_retry_period_s", "must not be negative");
+  }
 }
 
 BaseStation::BaseStation(BaseStationConfig config)
     : config_(std::move(config)), levels_(config_.level_tolerance_m) {}
 
 void BaseStation::setRobotPose(const std::string& robot, const Pose3& T_map_robotmap) {
-  robots_[robot].T_map_robotmap = T_map_robotmap;
+  Robot& entry = robots_[robot];
+  entry.T_map_robotmap = T_map_robotmap;
+  entry.start_known = true;
+  entry.alignment.reset();
 }
 
 std::optional<Pose3> BaseStation::robotPose(const std::string& robot) const {
@@ -41,7 +52,9 @@ std::optional<Pose3> BaseStation::robotPose(const std::string& robot) const {
 }
 
 void BaseStation::updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid) {
-  robots_[robot].grids[robot_level] = std::move(grid);
+  Robot& entry = robots_[robot];
+  entry.grids[robot_level] = std::move(grid);
+  if (robot_level == 0) ++entry.start_grid_version;
 }
 
 void BaseStation::addEstimate(const std::string& robot, double stamp_s,
@@ -78,9 +91,13 @@ std::optional<LevelId> BaseStation::globalLevel(const Robot& robot, const Occupa
   return levels_.levelAt(robot.T_map_robotmap->translation().z() + grid.levelHeight());
 }
 
-std::map<LevelId, MergedLevel> BaseStation::mergeLevels() {
+std::map<LevelId, MergedLevel> BaseStation::mergeLevels() { return mergePlaced("", false); }
+
+std::map<LevelId, MergedLevel> BaseStation::mergePlaced(const std::string& excluded,
+                                                        bool known_only) {
   std::map<LevelId, std::vector<PlacedGrid>> placed_per_level;
   for (auto& [name, robot] : robots_) {
+    if (name == excluded || (known_only && !robot.start_known)) continue;
     for (const auto& [robot_level, grid] : robot.grids) {
       const auto level = globalLevel(robot, grid);
       if (!level) continue;
@@ -96,6 +113,55 @@ std::map<LevelId, MergedLevel> BaseStation::mergeLevels() {
     out.grid.setLevelHeight(out.height_m);
   }
   return merged;
+}
+
+void BaseStation::alignUnknownRobots(double now_s) {
+  if (!config_.align_unknown_starts) return;
+  // In name order, so that a robot aligned here already helps place the next one.
+  for (auto& [name, robot] : robots_) {
+    const bool wanted =
+        !robot.T_map_robotmap || (robot.start_known && config_.verify_known_starts);
+    if (!wanted || robot.grids.count(0) == 0) continue;
+    if (!alignmentDue(robot.alignment, now_s, robot.start_grid_version,
+                      config_.align_retry_period_s)) {
+      continue;
+    }
+    alignRobot(name, robot, now_s);
+  }
+}
+
+void BaseStation::alignRobot(const std::string& name, Robot& robot, double now_s) {
+  // A known start is checked against the other known starts only: an aligned robot was placed
+  // from them, so agreeing with it proves nothing.
+  const std::map<LevelId, MergedLevel> reference = mergePlaced(name, robot.start_known);
+  const bool any = std::any_of(reference.begin(), reference.end(), [](const auto& entry) {
+    return entry.second.grid.width() > 0 && entry.second.grid.height() > 0;
+  });
+  if (!any) return;  // nothing to align against yet: not a try
+  const OccupancyGrid& grid = robot.grids.at(0);
+  RobotAlignment tried;
+  tried.last_try_s = now_s;
+  tried.grid_version = robot.start_grid_version;
+  tried.known_start = robot.start_known;
+  tried.best = alignToMergedLevels(reference, grid, config_.resolution_m, config_.alignment);
+  if (tried.best.alignment.merged) {
+    const Pose3 T_map_robotmap = robotMapInMap(tried.best, grid);
+    if (robot.start_known) {
+      tried.error = startPoseError(toPose2(T_map_robotmap), toPose2(*robot.T_map_robotmap), grid,
+                                   config_.resolution_m);
+    } else {
+      robot.T_map_robotmap = T_map_robotmap;
+    }
+  }
+  robot.alignment = std::move(tried);
+}
+
+std::vector<MergeStatus> BaseStation::mergeStatus() const {
+  std::vector<MergeStatus> statuses;
+  for (const auto& [name, robot] : robots_) {
+    if (robot.alignment) statuses.push_back(toMergeStatus(name, *robot.alignment));
+  }
+  return statuses;
 }
 
 Trajectory BaseStation::estimateInMap(const Robot& robot) const {
@@ -272,6 +338,7 @@ std::string BaseStation::reportJson(const RunInfo& info) {
     json.endObject();
   }
   json.endObject();
+  writeMergeReport(json, mergeStatus());
   json.endObject();
   return json.text();
 }

@@ -1,12 +1,16 @@
 // base_station_node: collects every robot's grids, poses and timings, merges the grids per level
 // (known start poses from <robot>/initial_pose), publishes the merged maps and tf
-// map -> <robot>/map, and exports the run when the simulator is done, on the ~export service,
-// or at shutdown.
+// map -> <robot>/map, localizes the robots in the merged map by Monte Carlo (one
+// RobotLocalizationRos each), and exports the run when the simulator is done, on the ~export
+// service, or at shutdown.
+#include "robot_localization_ros.hpp"
+
 #include "multilevel_mapping/base_station/node_config.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
+#include <multilevel_mapping/MergeStatus.h>
 #include <multilevel_mapping/SimStatus.h>
 #include <multilevel_mapping/Timing.h>
 
@@ -18,9 +22,12 @@
 #include <std_msgs/Header.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
+#include <memory>
 #include <optional>
 
 namespace mlm::base_station {
@@ -35,6 +42,7 @@ constexpr char kInitialPose[] = "initial_pose";
 constexpr char kSimStatus[] = "/sim/status";
 constexpr char kMergedGrid[] = "merged_grid";
 constexpr char kFrameDone[] = "frame_done";  // in ~
+constexpr char kMergeStatus[] = "merge_status";  // in ~
 constexpr char kMapLevelPrefix[] = "map_level_";
 }  // namespace topics
 
@@ -45,11 +53,14 @@ class BaseStationNode {
     loadConfig(private_nh);
     station_.emplace(config_.core);
     for (const std::string& robot : config_.robots) subscribeRobot(robot);
+    if (config_.localization.enabled) setUpLocalization();
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &BaseStationNode::onSimStatus, this);
     merged_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kMergedGrid, 10, true);
+    merge_status_pub_ = private_nh.advertise<multilevel_mapping::MergeStatus>(topics::kMergeStatus, 10, true);
     export_srv_ = private_nh.advertiseService("export", &BaseStationNode::onExport, this);
-    merge_timer_ = nh_.createWallTimer(ros::WallDuration(config_.merge_period_s),
-                                       &BaseStationNode::onMergeTimer, this);
+    // Merges follow sim time (in onPose), so that a run's maps, and the localization in them,
+    // do not depend on the machine; the wall timer only keeps tf fresh and finishes the run.
+    merge_timer_ = nh_.createWallTimer(ros::WallDuration(0.5), &BaseStationNode::onWallTimer, this);
     ready_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), &BaseStationNode::onReadyCheck, this);
   }
 
@@ -69,6 +80,24 @@ class BaseStationNode {
   void loadConfig(ros::NodeHandle& private_nh) {
     ConfigReader params = ros_conversions::privateParams(private_nh);
     loadBaseStationNodeConfig(params, config_);
+  }
+
+  void setUpLocalization() {
+    LevelLayout layout;
+    if (!config_.localization.level_layout_file.empty()) {
+      layout = loadLevelLayout(config_.localization.level_layout_file);  // InputError: fatal
+    } else {
+      ROS_WARN("base_station: no localization/level_layout_file: each merged level is localized "
+               "on its own and no robot changes level in the localization");
+    }
+    for (const std::string& robot : config_.localization.robots) {
+      if (std::find(config_.robots.begin(), config_.robots.end(), robot) == config_.robots.end()) {
+        throw InputError("localization/robots: " + robot + " is not in robots");
+      }
+      localizers_.emplace(robot, std::make_unique<RobotLocalizationRos>(
+                                     nh_, robot, config_, layout, *station_, tf_buffer_,
+                                     tf_broadcaster_, [this] { acknowledge(); }));
+    }
   }
 
   void subscribeRobot(const std::string& robot) {
@@ -114,6 +143,11 @@ class BaseStationNode {
     station_->addEstimate(robot, msg.header.stamp.toSec(), ros_conversions::fromPoseMsg(msg.pose));
     robot_state_[robot].last_pose_stamp = msg.header.stamp;
     robot_state_[robot].has_pose = true;
+    last_sim_stamp_ = std::max(last_sim_stamp_, msg.header.stamp);
+    if (!last_merge_stamp_ || (msg.header.stamp - *last_merge_stamp_).toSec() >= config_.merge_period_s) {
+      last_merge_stamp_ = msg.header.stamp;
+      mergeAndPublish();
+    }
     acknowledge();
   }
 
@@ -125,6 +159,9 @@ class BaseStationNode {
     for (const auto& [robot, state] : robot_state_) {
       if (state.pose_sub.getNumPublishers() == 0) return;
     }
+    for (const auto& [robot, localizer] : localizers_) {
+      if (!localizer->scanConnected()) return;
+    }
     ack_pub_ = private_nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     ready_timer_.stop();
   }
@@ -135,6 +172,12 @@ class BaseStationNode {
     for (const auto& [robot, state] : robot_state_) {
       if (!state.has_pose) return;  // a robot not heard from yet holds the frame back
       oldest = oldest ? std::min(*oldest, state.last_pose_stamp) : state.last_pose_stamp;
+    }
+    // A localized robot's frame is done once its scan is consumed too.
+    for (const auto& [robot, localizer] : localizers_) {
+      const std::optional<ros::Time> consumed = localizer->lastConsumedStamp();
+      if (!consumed) return;
+      oldest = std::min(*oldest, *consumed);
     }
     if (!oldest || (last_ack_stamp_ && *oldest <= *last_ack_stamp_)) return;
     last_ack_stamp_ = *oldest;
@@ -156,6 +199,9 @@ class BaseStationNode {
       return;
     }
     station_->setRobotPose(robot, ros_conversions::fromPoseMsg(msg.pose.pose));
+    if (const auto it = localizers_.find(robot); it != localizers_.end()) {
+      it->second->setStartPose(ros_conversions::fromPoseMsg(msg.pose.pose));
+    }
     ROS_INFO("base_station: start pose of %s set", robot.c_str());
   }
 
@@ -171,9 +217,17 @@ class BaseStationNode {
     }
   }
 
-  void onMergeTimer(const ros::WallTimerEvent&) {
+  void onWallTimer(const ros::WallTimerEvent&) {
     publishTransforms();
+    if (sim_done_ && !exported_) {
+      mergeAndPublish();  // the last grids, after the final pose
+      finishIfComplete();
+    }
+  }
+
+  void mergeAndPublish() {
     const auto start = std::chrono::steady_clock::now();
+    station_->alignUnknownRobots(last_sim_stamp_.toSec());
     const auto merged = station_->mergeLevels();
     station_->addTimings("base_station_merge",
                          {std::chrono::duration<double, std::milli>(
@@ -189,7 +243,33 @@ class BaseStationNode {
       merged_pub_.publish(msg);
       mapPublisher(level).publish(msg.grid);
     }
-    if (sim_done_ && !exported_) finishIfComplete();
+    for (auto& [robot, localizer] : localizers_) localizer->setMaps(merged);
+    publishMergeStatus();
+  }
+
+  void publishMergeStatus() {
+    for (const MergeStatus& status : station_->mergeStatus()) {
+      multilevel_mapping::MergeStatus msg;
+      msg.header.stamp = last_sim_stamp_;
+      msg.robot = status.robot;
+      msg.merged = status.merged;
+      msg.known_start = status.known_start;
+      msg.acceptance_index = status.acceptance_index;
+      msg.hypotheses = status.hypotheses;
+      msg.level = status.level;
+      msg.reason = status.reason;
+      const auto previous = last_merge_status_.find(status.robot);
+      if (previous == last_merge_status_.end() || previous->second != msg.merged) {
+        if (status.merged) {
+          ROS_INFO("base_station: %s's map merged (acceptance index %.3f, %d hypotheses)",
+                   status.robot.c_str(), status.acceptance_index, status.hypotheses);
+        } else {
+          ROS_WARN("base_station: %s's map not merged: %s", status.robot.c_str(), status.reason.c_str());
+        }
+      }
+      last_merge_status_[status.robot] = msg.merged;
+      merge_status_pub_.publish(msg);
+    }
   }
 
   // map_level_<k>: the merged grid of level k as a plain OccupancyGrid, for rviz and
@@ -272,13 +352,19 @@ class BaseStationNode {
   std::vector<ros::Subscriber> subs_;
   ros::Subscriber status_sub_;
   ros::Publisher merged_pub_;
+  ros::Publisher merge_status_pub_;
+  std::map<std::string, bool> last_merge_status_;
   std::map<LevelId, ros::Publisher> map_pubs_;
   ros::ServiceServer export_srv_;
   ros::WallTimer merge_timer_;
   ros::WallTimer ready_timer_;
   ros::Publisher ack_pub_;
   std::optional<ros::Time> last_ack_stamp_;
+  std::optional<ros::Time> last_merge_stamp_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_{tf_buffer_};
+  std::map<std::string, std::unique_ptr<RobotLocalizationRos>> localizers_;
 };
 
 }  // namespace mlm::base_station

@@ -68,6 +68,11 @@ void JsonWriter::integer(const std::string& key, long long value) {
   text_ += std::to_string(value);
 }
 
+void JsonWriter::boolean(const std::string& key, bool value) {
+  prefix(key);
+  text_ += value ? "true" : "false";
+}
+
 void JsonWriter::string(const std::string& key, const std::string& value) {
   prefix(key);
   text_ += quoted(value);

@@ -150,17 +150,28 @@ LikelihoodField::LikelihoodField(const OccupancyGrid& grid, const LikelihoodFiel
   const std::vector<float> squared =
       squaredDistanceTransform(occupied, width_, height_, static_cast<float>(cap_squared));
   table_.resize(n);
+  known_.assign(n, 0);
   free_cells_.clear();
   free_cells_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     const float l = cells[i];
     if (occupied[i] || (l < free_below && l != 0.0f)) {
       table_[i] = lookup[static_cast<std::size_t>(squared[i])];
+      known_[i] = 1;
       if (!occupied[i]) free_cells_.push_back(static_cast<std::uint32_t>(i));
     } else {
       table_[i] = off_grid_log_likelihood_;  // unknown
     }
   }
+}
+
+bool LikelihoodField::knownAt(const Vector2& point_in_map) const {
+  const Vector2 in_grid = T_map_grid_.inverse() * point_in_map / resolution_m_;
+  const int col = static_cast<int>(std::floor(in_grid.x()));
+  const int row = static_cast<int>(std::floor(in_grid.y()));
+  if (col < 0 || row < 0 || col >= width_ || row >= height_) return false;
+  return known_[static_cast<std::size_t>(row) * static_cast<std::size_t>(width_) +
+                static_cast<std::size_t>(col)] != 0;
 }
 
 float LikelihoodField::logLikelihoodAt(const Vector2& point_in_map) const {

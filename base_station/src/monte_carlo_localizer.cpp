@@ -143,6 +143,17 @@ std::optional<double> MonteCarloLocalizer::fitAt(const Pose2& T_map_base, LevelI
   return static_cast<double>(inliers) / static_cast<double>(observation.endpoints_in_base.size());
 }
 
+double MonteCarloLocalizer::coverageAt(const Pose2& T_map_base, LevelId level,
+                                       const Observation& observation) const {
+  const LevelMap* map = mapOf(level);
+  if (map == nullptr || observation.endpoints_in_base.empty()) return 0.0;
+  std::size_t known = 0;
+  for (const Vector2& endpoint : observation.endpoints_in_base) {
+    known += map->field.knownAt(T_map_base * endpoint);
+  }
+  return static_cast<double>(known) / static_cast<double>(observation.endpoints_in_base.size());
+}
+
 double MonteCarloLocalizer::levelHeight(LevelId level) const {
   if (const LevelMap* map = mapOf(level)) return map->height_m;
   if (const LevelOutline* outline = layout_.find(level)) return outline->height_m;
@@ -267,7 +278,7 @@ void MonteCarloLocalizer::selectBeams(const Observation& observation) {
 }
 
 UpdateResult MonteCarloLocalizer::update(const Pose2& T_odom_base,
-                                         const Observation& observation) {
+                                         const Observation& observation, bool allow_injection) {
   UpdateResult result;
   auto finish = [&](UpdateStatus status) {
     result.status = status;
@@ -278,8 +289,7 @@ UpdateResult MonteCarloLocalizer::update(const Pose2& T_odom_base,
   bool finite = observation.sensor_in_base.allFinite();
   for (const Vector2& e : observation.endpoints_in_base) finite = finite && e.allFinite();
   if (!finite) return finish(UpdateStatus::kNonFiniteEndpoint);
-  if (maps_.empty()) return finish(UpdateStatus::kNoMap);
-  if (!initialized_) return finish(UpdateStatus::kNotInitialized);
+  if (!initialized_) return finish(maps_.empty() ? UpdateStatus::kNoMap : UpdateStatus::kNotInitialized);
   // 2. Run only after enough motion (or right after an initialisation).
   const Pose2 T_odom_previous = T_odom_last_update_.value_or(T_odom_base);
   const Pose2 delta = T_odom_previous.inverse() * T_odom_base;
@@ -289,8 +299,12 @@ UpdateResult MonteCarloLocalizer::update(const Pose2& T_odom_base,
   }
   force_update_ = false;
   T_odom_last_update_ = T_odom_base;
-  // 3. Motion model, levels and ramps.
+  // 3. Motion model, levels and ramps; without a map yet, that is all.
   sampleMotion(T_odom_previous, T_odom_base);
+  if (maps_.empty()) {
+    estimate_ = computeEstimate();
+    return finish(UpdateStatus::kNoMap);
+  }
   // 4. Sensor model.
   selectBeams(observation);
   result.beams_used = static_cast<int>(beam_x_.size());
@@ -307,6 +321,10 @@ UpdateResult MonteCarloLocalizer::update(const Pose2& T_odom_base,
   //    beams stays high wherever the robot is localized and drops when it is lost or kidnapped.
   const double w_avg = last_fit_;
   result.fit = last_fit_;
+  if (!allow_injection) {
+    result.resampled = resample(0.0);
+    return finish(UpdateStatus::kUpdated);
+  }
   w_slow_ = w_slow_ == 0.0 ? w_avg : w_slow_ + config_.alpha_slow * (w_avg - w_slow_);
   w_fast_ = w_fast_ == 0.0 ? w_avg : w_fast_ + config_.alpha_fast * (w_avg - w_fast_);
   if (config_.random_injection) {

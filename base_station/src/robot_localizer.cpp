@@ -13,12 +13,14 @@ void loadRobotLocalizerConfig(ConfigReader& reader, RobotLocalizerConfig& config
   reader.get("verify_margin", config.verify_margin);
   reader.get("drop_fit", config.drop_fit);
   reader.get("merge_distance_m", config.merge_distance_m);
+  reader.get("min_coverage", config.min_coverage);
   reader.getSection("mcl", config.mcl, loadMonteCarloLocalizerConfig);
   reader.getSection("relocalizer", config.relocalizer, loadScanRelocalizerConfig);
   if (config.verify_scans < 1) reader.fail("verify_scans", "must be at least 1");
   if (!(config.verify_min_fit >= 0.0 && config.verify_min_fit <= 1.0)) reader.fail("verify_min_fit", "must be in [0, 1]");
   if (!(config.verify_margin >= 0.0)) reader.fail("verify_margin", "must be >= 0");
   if (!(config.drop_fit >= 0.0 && config.drop_fit <= 1.0)) reader.fail("drop_fit", "must be in [0, 1]");
+  if (!(config.min_coverage >= 0.0 && config.min_coverage <= 1.0)) reader.fail("min_coverage", "must be in [0, 1]");
   if (!(config.merge_distance_m >= 0.0)) reader.fail("merge_distance_m", "must be >= 0");
   if (!(config.relocalize_period_s >= 0.0)) reader.fail("relocalize_period_s", "must be >= 0");
 }
@@ -36,6 +38,7 @@ void RobotLocalizer::setInitialPose(const Pose2& T_map_base, const Eigen::Matrix
                                     LevelId level) {
   mcl_.setInitialPose(T_map_base, covariance, level);
   global_pending_ = false;
+  tracks_.clear();
   T_map_odom_.reset();  // set by the next update, which always runs after an initialisation
 }
 
@@ -85,6 +88,12 @@ RobotLocalizerUpdate RobotLocalizer::update(double stamp_s, const Pose2& T_odom_
   RobotLocalizerUpdate out;
   const bool can_match = config_.scan_matched_hypotheses && has_map_ &&
                          !observation.endpoints_in_base.empty();
+  // Where the map around the robot is still unmapped, a poor fit is the map's, not the robot's.
+  bool mapped_here = true;
+  if (const auto estimate = mcl_.estimate(); estimate && T_map_odom_ && !observation.endpoints_in_base.empty()) {
+    mapped_here = mcl_.coverageAt(*T_map_odom_ * T_odom_base, estimate->level, observation) >=
+                  config_.min_coverage;
+  }
   const auto searchHypotheses = [&] {
     const std::vector<PoseHypothesis> found = relocalizer_.hypotheses(observation);
     hypotheses_stamp_s_ = stamp_s;
@@ -100,7 +109,7 @@ RobotLocalizerUpdate RobotLocalizer::update(double stamp_s, const Pose2& T_odom_
     global_pending_ = false;
     out.global_seeded = true;
     T_map_odom_.reset();
-  } else if (can_match && (last_injection_ > 0.0 || !tracks_.empty())) {
+  } else if (can_match && mapped_here && (last_injection_ > 0.0 || !tracks_.empty())) {
     // The scans fit worse than usual, or hypotheses are being verified: the robot may be lost.
     if (!hypotheses_stamp_s_ || std::abs(stamp_s - *hypotheses_stamp_s_) >= config_.relocalize_period_s) {
       searchHypotheses();
@@ -122,11 +131,11 @@ RobotLocalizerUpdate RobotLocalizer::update(double stamp_s, const Pose2& T_odom_
       mcl_.setInjectionHypotheses(std::move(carried));
     }
   }
-  out.filter = mcl_.update(T_odom_base, observation);
+  out.filter = mcl_.update(T_odom_base, observation, mapped_here);
   const UpdateStatus status = out.filter.status;
   if (status == UpdateStatus::kUpdated) last_injection_ = out.filter.injection_probability;
   if (status == UpdateStatus::kUpdated || status == UpdateStatus::kMotionOnly ||
-      status == UpdateStatus::kAllImpossible) {
+      status == UpdateStatus::kAllImpossible || status == UpdateStatus::kNoMap) {
     if (const auto estimate = mcl_.estimate()) {
       T_map_odom_ = estimate->T_map_base * T_odom_base.inverse();
       z_m_ = estimate->z_m;

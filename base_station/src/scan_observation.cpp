@@ -25,4 +25,16 @@ Observation observationFromScan(const follower::Scan& scan, const follower::Atti
   return observation;
 }
 
+Pose2 HorizontalOdometry::update(const Pose2& T_odom_base, double pitch_rad) {
+  if (!last_raw_) {
+    horizontal_ = T_odom_base;
+  } else {
+    Pose2 step = last_raw_->inverse() * T_odom_base;
+    step.translation() *= std::cos(pitch_rad);
+    horizontal_ = horizontal_ * step;
+  }
+  last_raw_ = T_odom_base;
+  return horizontal_;
+}
+
 }  // namespace mlm::base_station

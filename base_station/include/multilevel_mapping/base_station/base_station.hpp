@@ -1,8 +1,11 @@
-// The base station's core: collects what each robot sends, merges the grids per level with known
-// start poses, and exports a run (maps, trajectories, report.json). ROS-free.
+// The base station's core: collects what each robot sends, merges the grids per level (robots
+// with a known start pose, and robots without one once their map aligns with the merged map),
+// and exports a run (maps, trajectories, report.json). ROS-free.
 #pragma once
 
 #include "multilevel_mapping/base_station/level_registry.hpp"
+#include "multilevel_mapping/base_station/map_alignment.hpp"
+#include "multilevel_mapping/base_station/robot_alignment.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
 #include "multilevel_mapping/common/trajectory.hpp"
@@ -20,17 +23,18 @@ struct BaseStationConfig {
   double level_tolerance_m = 0.3;   ///< floors closer in height than this are one level
   double ate_max_dt_s = 0.02;       ///< estimate/ground-truth association window
   LogOddsModel log_odds;            ///< clamping of the fused log-odds
+  bool align_unknown_starts = true;  ///< place robots without a start pose by aligning their
+                                     ///< start-level grid with the merged map
+  bool verify_known_starts = false;  ///< with align_unknown_starts, also align robots with a
+                                     ///< known start and record the error against it (eval)
+  double align_retry_period_s = 10.0;  ///< a rejected robot is tried again at most this often,
+                                       ///< on the caller's clock (sim time) [s]
+  MapAlignmentConfig alignment;        ///< settings of alignMaps (section `alignment`)
 };
 
-/// Reads the keys of BaseStationConfig; unknown keys are rejected by the caller, which may add
-/// its own.
+/// Reads the keys of BaseStationConfig (`alignment` as a nested section, whose unknown keys are
+/// rejected there); unknown keys of this level are rejected by the caller, which may add its own.
 void loadBaseStationConfig(ConfigReader& reader, BaseStationConfig& config);
-
-/// One level of the merged map.
-struct MergedLevel {
-  double height_m = 0.0;  ///< floor height in `map`
-  OccupancyGrid grid;     ///< axis-aligned, in `map`
-};
 
 /// What the exported report states besides what the base station measured itself.
 struct RunInfo {
@@ -44,11 +48,15 @@ class BaseStation {
  public:
   explicit BaseStation(BaseStationConfig config);
 
-  /// Known start pose: where the robot's own map frame lies in `map`.
+  /// Known start pose: where the robot's own map frame lies in `map`. Replaces a pose found by
+  /// alignment and drops the robot's alignment status (a check may run again, see
+  /// verify_known_starts).
   void setRobotPose(const std::string& robot, const Pose3& T_map_robotmap);
-  /// T_map_robotmap of a robot; nullopt before its start pose is known.
+  /// T_map_robotmap of a robot: the known start pose, or the one found by alignUnknownRobots;
+  /// nullopt while neither exists.
   std::optional<Pose3> robotPose(const std::string& robot) const;
-  /// A robot's latest grid of one of its levels, in its own map frame.
+  /// A robot's latest grid of one of its levels, in its own map frame. Robot level 0 is the level
+  /// it starts on: the one aligned when the start pose is unknown.
   void updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid);
   /// A pose estimate of the robot in its own map frame.
   void addEstimate(const std::string& robot, double stamp_s, const Pose3& T_robotmap_base);
@@ -58,8 +66,22 @@ class BaseStation {
   void addTimings(const std::string& module, const std::vector<double>& samples_ms);
   void addBytesReceived(const std::string& robot, std::uint64_t bytes);
 
-  /// The merged map per global level; robots without a start pose are left out.
+  /// The merged map per global level: robots with a known or an aligned start pose; the others
+  /// are left out. Runs no alignment.
   std::map<LevelId, MergedLevel> mergeLevels();
+
+  /// Aligns the robot-level 0 grid of each robot without a start pose against every level of
+  /// the merged map of the robots placed in `map` (alignMaps; up to ~0.5 s per 1000 x 1000
+  /// pair). An accepted alignment sets the robot's T_map_robotmap and is final: it is never
+  /// re-run. A rejected one is kept as the robot's status, the robot stays out of the merge, and
+  /// it is tried again only once `align_retry_period_s` passed since the last try and its level 0
+  /// grid changed. With verify_known_starts, robots with a known start are aligned the same way
+  /// against the others (not changing their pose) and the error is recorded. Nothing to align
+  /// against (no other placed robot) is not a try. Does nothing unless align_unknown_starts.
+  /// `now_s` is the caller's clock (sim time) [s].
+  void alignUnknownRobots(double now_s);
+  /// The status of every robot for which an alignment was tried, in robot-name order.
+  std::vector<MergeStatus> mergeStatus() const;
 
   /// Writes into `output_dir` (created): map_level_<k>.{pgm,yaml}, trajectories/<robot>_
   /// {estimate,localization,ground_truth}.tum, report.json and the PNG figures
@@ -73,7 +95,10 @@ class BaseStation {
  private:
   struct Robot {
     std::optional<Pose3> T_map_robotmap;
+    bool start_known = false;                 // T_map_robotmap given, not aligned
     std::map<LevelId, OccupancyGrid> grids;   // robot-local level ids, robot map frame
+    std::uint64_t start_grid_version = 0;     // updates of grids[0]
+    std::optional<RobotAlignment> alignment;
     Trajectory estimate_in_robotmap;
     Trajectory ground_truth_in_map;
     Trajectory localization_in_map;
@@ -82,6 +107,10 @@ class BaseStation {
   Trajectory estimateInMap(const Robot& robot) const;
   /// Global level of a robot's level, registering it when new; nullopt without a start pose.
   std::optional<LevelId> globalLevel(const Robot& robot, const OccupancyGrid& grid);
+  /// The merged map of the placed robots other than `excluded` ("" for none); with
+  /// `known_only`, of those with a known start only.
+  std::map<LevelId, MergedLevel> mergePlaced(const std::string& excluded, bool known_only);
+  void alignRobot(const std::string& name, Robot& robot, double now_s);
   std::string reportJson(const RunInfo& info);
   void writeFigures(const std::string& folder, const std::map<LevelId, MergedLevel>& merged);
 

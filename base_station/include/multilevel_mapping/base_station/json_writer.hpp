@@ -15,6 +15,7 @@ class JsonWriter {
   void endObject();
   void number(const std::string& key, double value);
   void integer(const std::string& key, long long value);
+  void boolean(const std::string& key, bool value);
   void string(const std::string& key, const std::string& value);
   void integerList(const std::string& key, const std::vector<long long>& values);
   const std::string& text() const { return text_; }

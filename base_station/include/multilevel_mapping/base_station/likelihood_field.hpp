@@ -59,6 +59,8 @@ class LikelihoodField {
   }
   /// log p of an endpoint at a point in `map`.
   float logLikelihoodAt(const Vector2& point_in_map) const;
+  /// Whether the cell under a point in `map` was observed (free or occupied); false off the grid.
+  bool knownAt(const Vector2& point_in_map) const;
   /// log p given to endpoints off the grid and in unknown cells.
   float offGridLogLikelihood() const { return off_grid_log_likelihood_; }
   /// Row-major table, row 0 first: the hot loop of the localizer reads it directly.
@@ -76,6 +78,7 @@ class LikelihoodField {
   Pose2 T_map_grid_ = Pose2::Identity();
   float off_grid_log_likelihood_ = 0.0f;
   std::vector<float> table_;
+  std::vector<std::uint8_t> known_;  // per cell: observed
   std::vector<std::uint32_t> free_cells_;
 };
 

@@ -108,12 +108,13 @@ struct Observation {
   std::vector<Vector2> endpoints_in_base;    ///< [m]
 };
 
-/// What an update did. Every status but kUpdated and kMotionOnly leaves the filter unchanged.
+/// What an update did. Every status but kUpdated, kMotionOnly and kNoMap (when initialised)
+/// leaves the filter unchanged.
 enum class UpdateStatus : std::int8_t {
   kUpdated,               ///< motion, sensor update and (maybe) resampling
   kMotionOnly,            ///< empty observation: particles moved by odometry, not weighted
   kBelowMotionThreshold,  ///< moved less than update_min_d / update_min_a: nothing done
-  kNoMap,                 ///< no level has a map yet
+  kNoMap,                 ///< no level has a map yet: an initialised filter moved by odometry
   kNotInitialized,        ///< neither setInitialPose nor globalLocalization was called
   kNonFiniteOdometry,     ///< the odometry pose holds NaN or inf
   kNonFiniteEndpoint,     ///< an endpoint or the sensor origin holds NaN or inf
@@ -183,7 +184,10 @@ class MonteCarloLocalizer {
   /// One filter step with the odometry pose T_odom_base and the scan taken there. The first
   /// update after an (re)initialisation always runs; later ones only after the robot moved
   /// update_min_d_m or update_min_a_rad since the last one.
-  UpdateResult update(const Pose2& T_odom_base, const Observation& observation);
+  /// `allow_injection` false: no particles are injected at this update and the fit averages
+  /// are left as they are (the caller knows the scan says nothing about being lost).
+  UpdateResult update(const Pose2& T_odom_base, const Observation& observation,
+                      bool allow_injection = true);
 
   /// The estimate, from the weighted particles of the last sensor update before they were
   /// resampled (so that freshly injected particles do not pull it), or from the fresh cloud
@@ -198,6 +202,9 @@ class MonteCarloLocalizer {
   /// when the level has no map or the observation no endpoint.
   std::optional<double> fitAt(const Pose2& T_map_base, LevelId level,
                               const Observation& observation) const;
+  /// Share of the observation's endpoints that end in observed cells of `level`'s grid for the
+  /// robot at T_map_base (0 without a map or endpoints): low where the map is still unmapped.
+  double coverageAt(const Pose2& T_map_base, LevelId level, const Observation& observation) const;
   /// Floor height [m] of a particle's place: its level's, or interpolated along its ramp.
   double heightOf(const Particle& particle) const;
 

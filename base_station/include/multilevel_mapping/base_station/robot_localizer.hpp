@@ -27,6 +27,10 @@ struct RobotLocalizerConfig {
   double verify_margin = 0.1;     ///< its mean fit beats every other's by this much
   double drop_fit = 0.6;          ///< hypotheses whose mean fit falls below this are dropped
   double merge_distance_m = 0.3;  ///< a new hypothesis this close to a kept one refreshes it [m]
+  /// Below this share of the scan ending in mapped cells around the estimate (a level still
+  /// being mapped, as right after a ramp), a poor fit says nothing about being lost: no
+  /// particles are injected and no hypotheses searched.
+  double min_coverage = 0.6;
 };
 
 /// Reads the keys of RobotLocalizerConfig: scan_matched_hypotheses, relocalize_period_s and the

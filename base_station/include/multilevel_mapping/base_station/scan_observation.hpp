@@ -6,6 +6,8 @@
 #include "multilevel_mapping/base_station/monte_carlo_localizer.hpp"
 #include "multilevel_mapping/follower/scan_sync.hpp"
 
+#include <optional>
+
 namespace mlm::base_station {
 
 /// How a scan becomes an observation.
@@ -21,5 +23,20 @@ struct ScanObservationConfig {
 /// likelihood field wants), and the sensor origin, in base_link; no endpoints when tilted.
 Observation observationFromScan(const follower::Scan& scan, const follower::Attitude& attitude,
                                 const Pose3& T_base_lidar, const ScanObservationConfig& config);
+
+/// Wheel odometry counts the distance along the surface: on a ramp of pitch p only cos(p) of it
+/// is horizontal, 2 % too much on an 11 degree ramp (0.3 m over the mezzanine's 15 m ramp). This
+/// integrates the odometry's increments with their translation scaled by cos(pitch), for the
+/// localizer's planar motion model.
+class HorizontalOdometry {
+ public:
+  /// The horizontal odometry pose for the raw one, `pitch_rad` from the IMU at the same stamp;
+  /// the first call returns the raw pose itself.
+  Pose2 update(const Pose2& T_odom_base, double pitch_rad);
+
+ private:
+  std::optional<Pose2> last_raw_;
+  Pose2 horizontal_ = Pose2::Identity();
+};
 
 }  // namespace mlm::base_station

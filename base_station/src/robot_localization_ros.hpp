@@ -1,0 +1,79 @@
+// The base station's localization of one robot, wired to ROS: the robot's scan, odometry and
+// IMU in, its pose in the merged map, its particles and level out; an initial-pose topic and a
+// global-localization service. The algorithm is RobotLocalizer (ROS-free).
+#pragma once
+
+#include "multilevel_mapping/base_station/base_station.hpp"
+#include "multilevel_mapping/base_station/node_config.hpp"
+#include "multilevel_mapping/base_station/scan_observation.hpp"
+#include "multilevel_mapping/follower/scan_sync.hpp"
+
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace mlm::base_station {
+
+class RobotLocalizationRos {
+ public:
+  /// Subscribes /<robot>/{scan, odom, imu, initialpose}, advertises /<robot>/mcl/{pose,
+  /// particles, level} and the service /<robot>/global_localization. Each localized pose is
+  /// handed to `station` (for the report) and timed as module `base_station_localization`.
+  RobotLocalizationRos(ros::NodeHandle& nh, const std::string& robot,
+                       const BaseStationNodeConfig& config, const LevelLayout& layout,
+                       BaseStation& station, tf2_ros::Buffer& tf_buffer,
+                       tf2_ros::TransformBroadcaster& tf_broadcaster,
+                       std::function<void()> on_consumed);
+
+  /// The merged maps, after each merge: matched to the layout's levels by height (without a
+  /// layout, each merged level is its own).
+  void setMaps(const std::map<LevelId, MergedLevel>& merged);
+  /// The robot's known start pose in `map` (from <robot>/initial_pose): the filter starts there.
+  void setStartPose(const Pose3& T_map_base);
+  /// The stamp of the newest scan consumed (localized, or skipped with a warning).
+  std::optional<ros::Time> lastConsumedStamp() const { return last_consumed_; }
+  bool scanConnected() const { return scan_sub_.getNumPublishers() > 0; }
+
+ private:
+  void onScan(const sensor_msgs::LaserScan::ConstPtr& msg);
+  void onOdometry(const nav_msgs::Odometry::ConstPtr& msg);
+  void onImu(const sensor_msgs::Imu::ConstPtr& msg);
+  void onInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg);
+  bool onGlobalLocalization(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response);
+  bool lookUpLidarMount(const std::string& lidar_frame);
+  void processReady();
+  void consumed(const ros::Time& stamp);
+  void publish(const ros::Time& stamp, const follower::SyncedScan& input,
+               const Pose2& T_hodom_base);
+  LevelId levelAt(double z_m) const;
+
+  std::string robot_;
+  const BaseStationNodeConfig& config_;
+  LevelLayout layout_;
+  BaseStation& station_;
+  tf2_ros::Buffer& tf_buffer_;
+  tf2_ros::TransformBroadcaster& tf_broadcaster_;
+  RobotLocalizer localizer_;
+  follower::ScanSynchronizer sync_;
+  follower::GyroYawIntegrator gyro_yaw_;
+  HorizontalOdometry horizontal_odometry_;
+  std::optional<Pose3> T_base_lidar_;
+  std::optional<Pose3> start_pose_;  // applied once the first map is there
+  std::optional<ros::Time> last_consumed_;
+  std::function<void()> on_consumed_;  // the node's lockstep acknowledgement
+  ros::Subscriber scan_sub_, odom_sub_, imu_sub_, initial_pose_sub_;
+  ros::Publisher pose_pub_, particles_pub_, level_pub_;
+  ros::ServiceServer global_srv_;
+};
+
+}  // namespace mlm::base_station
