@@ -23,3 +23,7 @@ mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_base_station_
 
 # The pipeline on a recorded bag instead of the simulator.
 add_test(NAME replay_test COMMAND ${PROJECT_SOURCE_DIR}/tests/replay_test.sh ${CMAKE_BINARY_DIR})
+
+# The base station's localizer on a simulated world without ROS: tracking, global, kidnap.
+add_test(NAME localize_offline_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/localize_offline_test.sh ${CMAKE_BINARY_DIR})
