@@ -15,6 +15,7 @@ merger:
   log_odds:
     clamp_min: -2.0
     clamp_max: 3.5
+  max_merged_cells: 200000000 # a level larger than this keeps its previous merge, with a warning
   align_unknown_starts: true  # place robots without a start pose by aligning their map
   verify_known_starts: false  # also align robots with a start pose and report the error (eval)
   align_retry_period_s: 10.0  # sim time between tries of a robot not yet aligned [s]

@@ -107,6 +107,26 @@ TEST(BaseStation, ExportsMapsTrajectoriesAndAReportOfWhatWasMeasured) {
   EXPECT_EQ(map.grid.state(*cell), CellState::kOccupied);
 }
 
+TEST(BaseStation, ALevelTooLargeToMergeKeepsItsPreviousMerge) {
+  BaseStationConfig config;
+  config.max_merged_cells = 100000;
+  BaseStation station{config};
+  station.setRobotPose("a", Pose3::Identity());
+  station.updateGrid("a", 0, markedGrid(0, 0.0));
+  ASSERT_EQ(station.mergeLevels().at(0).grid.width(), 40);
+  EXPECT_TRUE(station.takeWarnings().empty());
+  // A second robot placed 1 km away on the same level would need 4 * 10^8 cells.
+  station.setRobotPose("b", makePose3(Vector3(1000.0, 1000.0, 0.0), 0, 0, 0));
+  station.updateGrid("b", 0, markedGrid(0, 0.0));
+  const auto merged = station.mergeLevels();
+  ASSERT_EQ(merged.count(0), 1u);
+  EXPECT_EQ(merged.at(0).grid.width(), 40);  // the previous merge, not lost
+  const auto warnings = station.takeWarnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("above the limit"), std::string::npos) << warnings[0];
+  EXPECT_TRUE(station.takeWarnings().empty());
+}
+
 TEST(BaseStation, ExportIntoAnUnwritablePlaceIsAnInputError) {
   BaseStation station{BaseStationConfig{}};
   EXPECT_THROW(station.exportRun("/proc/mlm_cannot_write_here", RunInfo{}), InputError);

@@ -1,4 +1,5 @@
 #include "multilevel_mapping/base_station/grid_merger.hpp"
+#include "multilevel_mapping/common/errors.hpp"
 
 #include <gtest/gtest.h>
 
@@ -41,6 +42,16 @@ TEST(GridMerger, FusesLogOddsWhereGridsOverlap) {
   EXPECT_EQ(merged.width(), 15);
   EXPECT_FLOAT_EQ(merged.logOdds(*merged.cellAt(Vector2(0.75, 0.35))), 2.5f);
   EXPECT_FLOAT_EQ(merged.logOdds(*merged.cellAt(Vector2(0.85, 0.35))), -2.0f);  // clamped
+}
+
+TEST(GridMerger, AGridFarAwayIsAnInputErrorNotAnAllocation) {
+  const OccupancyGrid near(0.05, 20, 20, Pose2::Identity());
+  // 50 km away: the merged grid would hold 10^12 cells.
+  const OccupancyGrid far(0.05, 20, 20, makePose2(50000.0, 50000.0, 0.0));
+  EXPECT_THROW(mergeGrids({{&near, Pose2::Identity()}, {&far, Pose2::Identity()}}, 0.05,
+                          LogOddsModel{}, 1000000),
+               InputError);
+  EXPECT_EQ(mergeGrids({{&near, Pose2::Identity()}}, 0.05, LogOddsModel{}, 1000000).width(), 20);
 }
 
 }  // namespace

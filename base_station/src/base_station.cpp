@@ -18,6 +18,10 @@ void loadBaseStationConfig(ConfigReader& reader, BaseStationConfig& config) {
   reader.get("resolution_m", config.resolution_m);
   reader.get("level_tolerance_m", config.level_tolerance_m);
   reader.get("ate_max_dt_s", config.ate_max_dt_s);
+  double max_cells = static_cast<double>(config.max_merged_cells);
+  reader.get("max_merged_cells", max_cells);
+  if (!(max_cells >= 1.0)) reader.fail("max_merged_cells", "must be at least 1");
+  config.max_merged_cells = static_cast<std::size_t>(max_cells);
   if (reader.has("log_odds")) {
     ConfigReader log_odds = reader.child("log_odds");
     log_odds.get("clamp_min", config.log_odds.clamp_min);
@@ -104,15 +108,33 @@ std::map<LevelId, MergedLevel> BaseStation::mergePlaced(const std::string& exclu
       placed_per_level[*level].push_back({&grid, toPose2(*robot.T_map_robotmap)});
     }
   }
+  const bool complete = excluded.empty() && !known_only;
   std::map<LevelId, MergedLevel> merged;
   for (const auto& [level, placed] : placed_per_level) {
-    MergedLevel& out = merged[level];
+    MergedLevel out;
     out.height_m = levels_.heightOf(level);
-    out.grid = mergeGrids(placed, config_.resolution_m, config_.log_odds);
+    try {
+      out.grid = mergeGrids(placed, config_.resolution_m, config_.log_odds, config_.max_merged_cells);
+    } catch (const InputError& e) {
+      warnings_.push_back("level " + std::to_string(level) + " not merged: " + e.what() +
+                          (last_merged_.count(level) ? "; its previous merge is kept" : ""));
+      if (const auto previous = last_merged_.find(level); previous != last_merged_.end()) {
+        merged[level] = previous->second;
+      }
+      continue;
+    }
     out.grid.setLevel(level);
     out.grid.setLevelHeight(out.height_m);
+    merged[level] = std::move(out);
   }
+  if (complete) last_merged_ = merged;
   return merged;
+}
+
+std::vector<std::string> BaseStation::takeWarnings() {
+  std::vector<std::string> taken;
+  taken.swap(warnings_);
+  return taken;
 }
 
 void BaseStation::alignUnknownRobots(double now_s) {

@@ -228,7 +228,11 @@ class BaseStationNode {
   void mergeAndPublish() {
     const auto start = std::chrono::steady_clock::now();
     station_->alignUnknownRobots(last_sim_stamp_.toSec());
-    const auto merged = station_->mergeLevels();
+    const auto merged_levels = station_->mergeLevels();
+    for (const std::string& warning : station_->takeWarnings()) {
+      ROS_WARN_THROTTLE(10.0, "base_station: %s", warning.c_str());
+    }
+    const auto& merged = merged_levels;
     station_->addTimings("base_station_merge",
                          {std::chrono::duration<double, std::milli>(
                               std::chrono::steady_clock::now() - start).count()});

@@ -1,13 +1,16 @@
 #include "multilevel_mapping/base_station/grid_merger.hpp"
 
+#include "multilevel_mapping/common/errors.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace mlm::base_station {
 
 OccupancyGrid mergeGrids(const std::vector<PlacedGrid>& grids, double resolution_m,
-                         const LogOddsModel& model) {
+                         const LogOddsModel& model, std::size_t max_cells) {
   // Bounding box of every source grid's corners in the map frame.
   Vector2 min_corner = Vector2::Constant(std::numeric_limits<double>::infinity());
   Vector2 max_corner = -min_corner;
@@ -27,8 +30,15 @@ OccupancyGrid mergeGrids(const std::vector<PlacedGrid>& grids, double resolution
 
   // Snap the merged origin to the resolution so that repeated merges line up cell for cell.
   const Vector2 origin = (min_corner / resolution_m).array().floor().matrix() * resolution_m;
-  const Eigen::Array2i size =
-      ((max_corner - origin) / resolution_m).array().ceil().cast<int>().max(1);
+  const Eigen::Array2d extent_cells = ((max_corner - origin) / resolution_m).array().ceil().max(1.0);
+  const double cells = extent_cells.x() * extent_cells.y();
+  if (max_cells > 0 && cells > static_cast<double>(max_cells)) {
+    throw InputError("the merged grid would be " + std::to_string(extent_cells.x() * resolution_m) +
+                     " m x " + std::to_string(extent_cells.y() * resolution_m) + " m (" +
+                     std::to_string(static_cast<long long>(cells)) + " cells), above the limit of " +
+                     std::to_string(max_cells) + " cells: a grid lies far from the others");
+  }
+  const Eigen::Array2i size = extent_cells.cast<int>();
   OccupancyGrid merged(resolution_m, size.x(), size.y(), makePose2(origin.x(), origin.y(), 0.0));
 
   for (const PlacedGrid& placed : grids) {

@@ -23,6 +23,9 @@ struct BaseStationConfig {
   double level_tolerance_m = 0.3;   ///< floors closer in height than this are one level
   double ate_max_dt_s = 0.02;       ///< estimate/ground-truth association window
   LogOddsModel log_odds;            ///< clamping of the fused log-odds
+  /// A level whose merged grid would be larger (a grid placed far from the others) keeps its
+  /// previous merge, with a warning (200 M cells: 800 MB of floats, 700 m x 700 m at 0.05 m).
+  std::size_t max_merged_cells = 200'000'000;
   bool align_unknown_starts = true;  ///< place robots without a start pose by aligning their
                                      ///< start-level grid with the merged map
   bool verify_known_starts = false;  ///< with align_unknown_starts, also align robots with a
@@ -67,8 +70,11 @@ class BaseStation {
   void addBytesReceived(const std::string& robot, std::uint64_t bytes);
 
   /// The merged map per global level: robots with a known or an aligned start pose; the others
-  /// are left out. Runs no alignment.
+  /// are left out. Runs no alignment. A level too large to merge (max_merged_cells) keeps its
+  /// previous merge, and a warning is queued for takeWarnings().
   std::map<LevelId, MergedLevel> mergeLevels();
+  /// The warnings queued since the last call, for the node's log.
+  std::vector<std::string> takeWarnings();
 
   /// Aligns the robot-level 0 grid of each robot without a start pose against every level of
   /// the merged map of the robots placed in `map` (alignMaps; up to ~0.5 s per 1000 x 1000
@@ -118,6 +124,8 @@ class BaseStation {
   LevelRegistry levels_;
   std::map<std::string, Robot> robots_;
   std::map<std::string, std::vector<double>> timings_ms_;
+  std::map<LevelId, MergedLevel> last_merged_;  // the last complete merge, per level
+  std::vector<std::string> warnings_;
 };
 
 }  // namespace mlm::base_station

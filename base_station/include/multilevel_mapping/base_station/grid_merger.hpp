@@ -17,8 +17,10 @@ struct PlacedGrid {
 /// Resamples every grid (nearest cell, honouring each origin's yaw and the placement) into one
 /// axis-aligned grid of `resolution_m` that covers them all, summing log-odds where they
 /// overlap and clamping to `model`'s range. Cells no grid observed stay unknown (0). Returns an
-/// empty grid when `grids` is empty or holds only empty grids.
+/// empty grid when `grids` is empty or holds only empty grids. Throws InputError, before
+/// allocating anything, when the merged grid would hold more than `max_cells` cells (0: no
+/// limit): a grid placed kilometres away must not take the machine's memory.
 OccupancyGrid mergeGrids(const std::vector<PlacedGrid>& grids, double resolution_m,
-                         const LogOddsModel& model = LogOddsModel{});
+                         const LogOddsModel& model = LogOddsModel{}, std::size_t max_cells = 0);
 
 }  // namespace mlm::base_station
