@@ -205,9 +205,10 @@ void runTrials(benchmark::State& state, const std::vector<Trial>& trials, Summar
       const double t = (result.T_a_b * centroid - trial.T_a_b * centroid).norm() / kRes;
       if (std::getenv("MLM_BENCH_VERBOSE")) {
         const auto truth = mlm::base_station::acceptanceIndex(trial.a, trial.b, trial.T_a_b);
-        std::printf("trial %zu: merged %d w %.3f walls %.3f ov %zu | truth w %.3f ov %zu | rot %.2f trans %.1f %s\n", i,
-                    result.merged, result.acceptance_index, result.wall_agreement, result.overlap_cells, truth.w,
-                    truth.overlap(), r, t, result.reason.c_str());
+        std::printf("trial %zu: merged %d w %.3f walls %.3f ov %zu share %.3f | truth w %.3f ov %zu share %.3f | "
+                    "rot %.2f trans %.1f %s\n", i, result.merged, result.acceptance_index, result.wall_agreement,
+                    result.overlap_cells, result.wall_share, truth.w, truth.overlap(), truth.wallShare(), r, t,
+                    result.reason.c_str());
       }
       rot.push_back(r);
       trans.push_back(t);
@@ -264,8 +265,9 @@ void GridMerge_ours_unrelated(benchmark::State& state) {
     const MapAlignment result = alignMaps(first.a, second.b);
     state.PauseTiming();
     if (std::getenv("MLM_BENCH_VERBOSE")) {
-      std::printf("unrelated %zu: merged %d w %.3f walls %.3f ov %zu %s\n", i, result.merged, result.acceptance_index,
-                  result.wall_agreement, result.overlap_cells, result.reason.c_str());
+      std::printf("unrelated %zu: merged %d w %.3f walls %.3f ov %zu share %.3f %s\n", i, result.merged,
+                  result.acceptance_index, result.wall_agreement, result.overlap_cells, result.wall_share,
+                  result.reason.c_str());
     }
     false_merges += result.merged;
     ++i;

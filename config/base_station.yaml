@@ -22,6 +22,7 @@ merger:
   alignment:                  # alignMaps (Hough spectrum + wall correlation + ICP)
     min_acceptance: 0.9       # merged only at acceptance index w >= this
     min_wall_agreement: 0.8   # and when this share of walls lies on the other map's walls
+    max_wall_share: 0.3       # and when at most this share of the overlap is walls (true: 4-11 %)
 localization:                 # Monte Carlo localization of the robots in the merged map
   enabled: true
   robots: [follower]          # robots localized from their 2D <robot>/scan

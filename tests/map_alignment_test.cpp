@@ -172,6 +172,52 @@ TEST(MapAlignment, UnrelatedMapsAreNotMerged) {
   EXPECT_NE(result.reason.find("walls"), std::string::npos) << result.reason;
 }
 
+// A grid of 0.05 m cells, unknown but for the rectangles [m, grid frame], filled in order.
+struct Rect {
+  double x0, y0, x1, y1;
+  float log_odds;
+};
+OccupancyGrid rectangleGrid(int width, int height, const std::vector<Rect>& rects) {
+  OccupancyGrid grid(0.05, width, height, Pose2::Identity());
+  for (const Rect& r : rects) {
+    for (int row = 0; row < height; ++row) {
+      for (int col = 0; col < width; ++col) {
+        const Vector2 p((col + 0.5) * 0.05, (row + 0.5) * 0.05);
+        if (p.x() > r.x0 && p.x() < r.x1 && p.y() > r.y0 && p.y() < r.y1) grid.setLogOdds(CellIndex(col, row), r.log_odds);
+      }
+    }
+  }
+  return grid;
+}
+
+// Two rooms back to back behind the same L of 0.5 m thick walls: a sees the inside of the L, b
+// the outside, so the grids share walls only. Overlap, w and wall agreement all pass; the wall
+// share does not.
+TEST(MapAlignment, WallOnWallOverlayIsNotMerged) {
+  constexpr float kWall = 3.5f, kFree = -2.0f;
+  const std::vector<Rect> l_walls = {{6.0, 0.0, 6.5, 8.5, kWall}, {0.0, 8.0, 6.5, 8.5, kWall}};
+  std::vector<Rect> rects_a = {{0.0, 0.0, 6.0, 8.0, kFree}};
+  std::vector<Rect> rects_b = {{6.5, 0.0, 10.0, 12.5, kFree}, {0.0, 8.5, 10.0, 12.5, kFree}};
+  rects_a.insert(rects_a.end(), l_walls.begin(), l_walls.end());
+  rects_b.insert(rects_b.end(), l_walls.begin(), l_walls.end());
+  const OccupancyGrid a = rectangleGrid(200, 250, rects_a);
+  const OccupancyGrid b = rectangleGrid(200, 250, rects_b);
+  const AcceptanceIndex truth = acceptanceIndex(a, b, Pose2::Identity());
+  ASSERT_GT(truth.overlap(), 2000u);
+  ASSERT_EQ(truth.walls, truth.overlap());
+
+  const MapAlignment result = alignMaps(a, b);
+  EXPECT_FALSE(result.merged);
+  EXPECT_GT(result.wall_share, 0.9);
+  EXPECT_NE(result.reason.find("max_wall_share"), std::string::npos) << result.reason;
+  // Without the wall-share rule the overlay would be merged.
+  MapAlignmentConfig no_wall_share;
+  no_wall_share.max_wall_share = 1.0;
+  const MapAlignment unguarded = alignMaps(a, b, no_wall_share);
+  EXPECT_TRUE(unguarded.merged) << unguarded.reason;
+  EXPECT_GE(unguarded.overlap_cells, 2000u);
+}
+
 TEST(MapAlignment, EmptyGridsAreNotMerged) {
   const Building plan = officeBuilding();
   const OccupancyGrid a =
@@ -215,7 +261,8 @@ TEST(MapAlignment, AcceptanceIndexOfIdentityOnIdenticalMapsIsOne) {
 
 TEST(MapAlignment, LoadsConfigAndRejectsBadValues) {
   ConfigReader reader = ConfigReader::fromString(
-      "angle_bins: 720\nmin_acceptance: 0.85\nmin_overlap_cells: 500\nshift_peaks: 6\nfree_penalty: 2.0\n",
+      "angle_bins: 720\nmin_acceptance: 0.85\nmin_overlap_cells: 500\nshift_peaks: 6\nfree_penalty: 2.0\n"
+      "max_wall_share: 0.25\n",
       "test");
   MapAlignmentConfig config;
   loadMapAlignmentConfig(reader, config);
@@ -224,8 +271,9 @@ TEST(MapAlignment, LoadsConfigAndRejectsBadValues) {
   EXPECT_EQ(config.min_overlap_cells, 500u);
   EXPECT_EQ(config.shift_peaks, 6);
   EXPECT_DOUBLE_EQ(config.free_penalty, 2.0);
+  EXPECT_DOUBLE_EQ(config.max_wall_share, 0.25);
   for (const char* bad : {"min_acceptance: 1.5\n", "angle_bins: 2\n", "unknown_key: 1\n", "shift_peaks: 0\n",
-                          "free_penalty: -1\n", "vote_peaks: 20\n"}) {
+                          "free_penalty: -1\n", "vote_peaks: 20\n", "max_wall_share: 0\n", "max_wall_share: 1.5\n"}) {
     ConfigReader bad_reader = ConfigReader::fromString(bad, "test");
     MapAlignmentConfig ignored;
     EXPECT_THROW(loadMapAlignmentConfig(bad_reader, ignored), InputError) << bad;

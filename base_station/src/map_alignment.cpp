@@ -137,7 +137,8 @@ void checkConfig(const MapAlignmentConfig& c) {
       c.shift_peaks < 1 || !(c.free_penalty >= 0.0) || c.refine_hypotheses < 1 || c.icp_iterations < 0 ||
       c.icp_max_points < 10 || !(c.icp_max_distance_m > 0.0) ||
       !(c.min_acceptance > 0.0 && c.min_acceptance <= 1.0) ||
-      !(c.min_wall_agreement >= 0.0 && c.min_wall_agreement <= 1.0)) {
+      !(c.min_wall_agreement >= 0.0 && c.min_wall_agreement <= 1.0) ||
+      !(c.max_wall_share > 0.0 && c.max_wall_share <= 1.0)) {
     throw std::invalid_argument("alignMaps: invalid MapAlignmentConfig");
   }
 }
@@ -164,6 +165,7 @@ void loadMapAlignmentConfig(ConfigReader& reader, MapAlignmentConfig& config) {
   reader.get("min_wall_agreement", config.min_wall_agreement);
   int min_overlap = static_cast<int>(config.min_overlap_cells);
   reader.get("min_overlap_cells", min_overlap);
+  reader.get("max_wall_share", config.max_wall_share);
   reader.rejectUnknownKeys();
   if (!(config.coarse_resolution_m > 0.0)) reader.fail("coarse_resolution_m", "must be positive");
   if (config.angle_bins < 8) reader.fail("angle_bins", "must be at least 8");
@@ -181,6 +183,9 @@ void loadMapAlignmentConfig(ConfigReader& reader, MapAlignmentConfig& config) {
     reader.fail("min_wall_agreement", "must lie in [0, 1]");
   }
   if (min_overlap < 0) reader.fail("min_overlap_cells", "must not be negative");
+  if (!(config.max_wall_share > 0.0 && config.max_wall_share <= 1.0)) {
+    reader.fail("max_wall_share", "must lie in (0, 1]");
+  }
   config.min_overlap_cells = static_cast<std::size_t>(min_overlap);
 }
 
@@ -220,8 +225,9 @@ MapAlignment alignMaps(const OccupancyGrid& a, const OccupancyGrid& b, const Map
   refiner.restartTurned();
   const Pose2 best_T = polish(g.fine_a, g.fine_b, refiner.best());
 
-  // Judge: walls both ways (b's few walls may all lie on a's while a's run through b's rooms),
-  // Carpin's acceptance index, overlap.
+  // Judge: overlap, and that it is not all walls (unrelated maps laid wall on wall score w and
+  // wall agreement near 1), walls both ways (b's few walls may all lie on a's while a's run
+  // through b's rooms), Carpin's acceptance index.
   const WallScore walls_b_on_a = wallScore(refiner.rankingA(), refiner.cellsB(), best_T);
   const WallScore walls_a_on_b = wallScore(makeRankingGrid(g.fine_b), rankingCells(g.fine_a), best_T.inverse());
   const AcceptanceIndex best_index = countAgreement(g.fine_a, g.fine_b, best_T);
@@ -229,9 +235,13 @@ MapAlignment alignMaps(const OccupancyGrid& a, const OccupancyGrid& b, const Map
   result.T_a_b = a.origin() * best_T * b.origin().inverse();
   result.acceptance_index = best_index.w;
   result.overlap_cells = best_index.overlap();
+  result.wall_share = best_index.wallShare();
   if (result.overlap_cells < config.min_overlap_cells) {
     result.reason = "overlap of " + std::to_string(result.overlap_cells) + " cells is below min_overlap_cells " +
                     std::to_string(config.min_overlap_cells);
+  } else if (result.wall_share > config.max_wall_share) {
+    result.reason = std::to_string(result.wall_share) + " of the overlap is walls, above max_wall_share " +
+                    std::to_string(config.max_wall_share) + ": walls laid on walls, too little free space in both";
   } else if (result.wall_agreement < config.min_wall_agreement) {
     result.reason = "only " + std::to_string(result.wall_agreement) + " of the walls agree, below min_wall_agreement " +
                     std::to_string(config.min_wall_agreement);

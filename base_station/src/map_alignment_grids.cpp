@@ -73,6 +73,7 @@ AcceptanceIndex countAgreement(const StateGrid& a, const StateGrid& b, const Pos
       const std::uint8_t sa = a.lookup(p);
       if (sa == kUnknown) continue;
       ++(sa == sb ? index.agree : index.disagree);
+      index.walls += sa == kOccupied || sb == kOccupied;
     }
   }
   const std::size_t overlap = index.overlap();

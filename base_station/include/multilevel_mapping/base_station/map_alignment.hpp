@@ -40,11 +40,15 @@ struct MapAlignmentConfig {
                                      ///< buildings reach w > 0.9)
   std::size_t min_overlap_cells = 2000;  ///< merged only when this many cells (at full
                                          ///< resolution) are known in both grids
+  double max_wall_share = 0.3;  ///< and when at most this share of them is occupied in either
+                                ///< grid: true overlaps are 4-11 % walls, wall-on-wall overlays
+                                ///< of unrelated maps (w, wall agreement near 1) over 97 %;
+                                ///< 1 turns the check off
 };
 
 /// Reads the keys of `MapAlignmentConfig` (same names); throws InputError on unknown keys or bad
-/// values (non-positive counts or resolution, negative free_penalty, min_acceptance outside
-/// (0, 1], min_wall_agreement outside [0, 1]).
+/// values (non-positive counts or resolution, negative free_penalty, min_acceptance or
+/// max_wall_share outside (0, 1], min_wall_agreement outside [0, 1]).
 void loadMapAlignmentConfig(ConfigReader& reader, MapAlignmentConfig& config);
 
 /// Agreement of grid b placed on grid a, counted over the cells of b (full resolution) whose
@@ -53,7 +57,11 @@ struct AcceptanceIndex {
   double w = 0.0;             ///< agree / (agree + disagree); 0 when nothing agrees
   std::size_t agree = 0;      ///< both free or both occupied
   std::size_t disagree = 0;   ///< free in one, occupied in the other
+  std::size_t walls = 0;      ///< of those cells, occupied in either grid
   std::size_t overlap() const { return agree + disagree; }  ///< cells known in both
+  double wallShare() const {  ///< walls / overlap(); 0 without overlap
+    return overlap() == 0 ? 0.0 : static_cast<double>(walls) / static_cast<double>(overlap());
+  }
 };
 
 /// Carpin's acceptance index of `T_a_b` (frame of b's grid in frame of a's grid, the frames the
@@ -64,8 +72,8 @@ AcceptanceIndex acceptanceIndex(const OccupancyGrid& a, const OccupancyGrid& b,
 
 /// What `alignMaps` found.
 struct MapAlignment {
-  bool merged = false;            ///< w >= min_acceptance, wall_agreement >= min_wall_agreement
-                                  ///< and overlap >= min_overlap_cells
+  bool merged = false;            ///< w >= min_acceptance, wall_agreement >= min_wall_agreement,
+                                  ///< overlap >= min_overlap_cells, wall_share <= max_wall_share
   Pose2 T_a_b = Pose2::Identity();  ///< best transform found, frame of b in frame of a (the
                                     ///< frames the origins are given in); meaningful only when
                                     ///< merged, else the best rejected one or identity
@@ -75,6 +83,7 @@ struct MapAlignment {
   int hypotheses = 0;             ///< (rotation, shift) candidates kept from scoring every shift
                                   ///< of every rotation candidate on the coarse grids
   std::size_t overlap_cells = 0;  ///< cells known in both grids under T_a_b
+  double wall_share = 0.0;        ///< share of those cells occupied in either grid
   std::string reason;             ///< why not merged; empty when merged
 };
 
