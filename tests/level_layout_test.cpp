@@ -50,6 +50,10 @@ TEST(LoadLevelLayout, ReadsMezzanine) {
   EXPECT_TRUE(pointInPolygon(layout.find(0)->outline, Vector2(3, 12)));
   EXPECT_TRUE(pointInPolygon(layout.find(1)->outline, Vector2(3, 12)));
   EXPECT_FALSE(pointInPolygon(layout.find(1)->outline, Vector2(20, 4)));
+  // The level by height: the nearest floor.
+  EXPECT_EQ(nearestLevel(layout, 0.2), 0);
+  EXPECT_EQ(nearestLevel(layout, 2.1), 1);
+  EXPECT_FALSE(nearestLevel(LevelLayout{}, 0.0).has_value());
 }
 
 TEST(LoadLevelLayout, NamesFileAndKeyOnBadInput) {

@@ -124,15 +124,7 @@ base_station::RobotLocalizer makeLocalizer(const base_station::RobotLocalizerCon
 }
 
 LevelId layoutLevelAt(const base_station::LevelLayout& layout, double z_m) {
-  LevelId best = 0;
-  double best_dz = INFINITY;
-  for (const base_station::LevelOutline& level : layout.levels) {
-    if (std::abs(level.height_m - z_m) < best_dz) {
-      best_dz = std::abs(level.height_m - z_m);
-      best = level.id;
-    }
-  }
-  return best;
+  return base_station::nearestLevel(layout, z_m).value_or(0);
 }
 
 bool found(const Pose3& estimate, const Pose3& truth) {

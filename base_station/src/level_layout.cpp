@@ -86,6 +86,19 @@ LevelLayout loadLevelLayout(const std::string& yaml_path) {
   return layout;
 }
 
+std::optional<LevelId> nearestLevel(const LevelLayout& layout, double z_m) {
+  std::optional<LevelId> best;
+  double best_dz = 0.0;
+  for (const LevelOutline& level : layout.levels) {
+    const double dz = std::abs(level.height_m - z_m);
+    if (!best || dz < best_dz) {
+      best = level.id;
+      best_dz = dz;
+    }
+  }
+  return best;
+}
+
 bool pointInPolygon(const std::vector<Vector2>& polygon, const Vector2& point) {
   bool inside = false;
   const std::size_t n = polygon.size();

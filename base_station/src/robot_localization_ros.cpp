@@ -56,15 +56,7 @@ RobotLocalizationRos::RobotLocalizationRos(ros::NodeHandle& nh, const std::strin
 }
 
 LevelId RobotLocalizationRos::levelAt(double z_m) const {
-  LevelId best = 0;
-  double best_dz = INFINITY;
-  for (const LevelOutline& level : layout_.levels) {
-    if (std::abs(level.height_m - z_m) < best_dz) {
-      best_dz = std::abs(level.height_m - z_m);
-      best = level.id;
-    }
-  }
-  return best;
+  return nearestLevel(layout_, z_m).value_or(0);  // without a layout: the start level, 0
 }
 
 void RobotLocalizationRos::setMaps(const std::map<LevelId, MergedLevel>& merged) {

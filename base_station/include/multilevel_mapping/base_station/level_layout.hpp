@@ -53,6 +53,9 @@ struct LevelLayout {
 /// level that does not exist or joins a level to itself, has width_m <= 0 or start == end.
 LevelLayout loadLevelLayout(const std::string& yaml_path);
 
+/// The level whose floor height is nearest `z_m` [m]; nullopt for a layout without levels.
+std::optional<LevelId> nearestLevel(const LevelLayout& layout, double z_m);
+
 /// Whether `point` lies inside the simple polygon (even-odd rule; points on an edge may go
 /// either way).
 bool pointInPolygon(const std::vector<Vector2>& polygon, const Vector2& point);
