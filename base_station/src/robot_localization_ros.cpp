@@ -138,6 +138,7 @@ bool RobotLocalizationRos::lookUpLidarMount(const std::string& lidar_frame) {
 }
 
 void RobotLocalizationRos::onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
+  station_.addBytesReceived(robot_, ros::serialization::serializationLength(*msg));
   if (const auto problem = follower::scanShapeProblem(msg->angle_min, msg->angle_max,
                                                       msg->angle_increment, msg->ranges.size())) {
     ROS_WARN_THROTTLE(5.0, "[%s] localization: scan at %.3f s skipped: %s", robot_.c_str(),
@@ -158,11 +159,13 @@ void RobotLocalizationRos::onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
 }
 
 void RobotLocalizationRos::onOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
+  station_.addBytesReceived(robot_, ros::serialization::serializationLength(*msg));
   sync_.addOdometry(msg->header.stamp.toSec(), toPose2(ros_conversions::fromPoseMsg(msg->pose.pose)));
   processReady();
 }
 
 void RobotLocalizationRos::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
+  station_.addBytesReceived(robot_, ros::serialization::serializationLength(*msg));
   sync_.addAttitude(msg->header.stamp.toSec(), follower::attitudeFromImuMsg(*msg, gyro_yaw_));
   processReady();
 }

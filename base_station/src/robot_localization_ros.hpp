@@ -28,7 +28,8 @@ class RobotLocalizationRos {
  public:
   /// Subscribes /<robot>/{scan, odom, imu, initialpose}, advertises /<robot>/mcl/{pose,
   /// particles, level} and the service /<robot>/global_localization. Each localized pose is
-  /// handed to `station` (for the report) and timed as module `base_station_localization`.
+  /// handed to `station` (for the report) and timed as module `base_station_localization`; the
+  /// bytes of the sensor messages count as sent by the robot.
   RobotLocalizationRos(ros::NodeHandle& nh, const std::string& robot,
                        const BaseStationNodeConfig& config, const LevelLayout& layout,
                        BaseStation& station, tf2_ros::Buffer& tf_buffer,
