@@ -302,26 +302,22 @@ std::string BaseStation::reportJson(const RunInfo& info) {
   json.beginObject("robots");
   for (const auto& [name, robot] : robots_) {
     json.beginObject(name);
-    if (const auto ate = computeAte(estimateInMap(robot), robot.ground_truth_in_map,
-                                    config_.ate_max_dt_s)) {
+    const auto writeAte = [&](const AteResult& ate) {
       json.beginObject("ate_rmse_m");
-      json.number("x", ate->x_m);
-      json.number("y", ate->y_m);
-      json.number("z", ate->z_m);
-      json.number("xyz", ate->xyz_m);
+      json.number("x", ate.x_m);
+      json.number("y", ate.y_m);
+      json.number("z", ate.z_m);
+      json.number("xyz", ate.xyz_m);
       json.endObject();
-      json.integer("samples", static_cast<long long>(ate->samples));
+      json.integer("samples", static_cast<long long>(ate.samples));
+    };
+    const double max_dt_s = config_.ate_max_dt_s;
+    if (const auto ate = computeAte(estimateInMap(robot), robot.ground_truth_in_map, max_dt_s)) {
+      writeAte(*ate);
     }
-    if (const auto ate = computeAte(robot.localization_in_map, robot.ground_truth_in_map,
-                                    config_.ate_max_dt_s)) {
+    if (const auto ate = computeAte(robot.localization_in_map, robot.ground_truth_in_map, max_dt_s)) {
       json.beginObject("localization");
-      json.beginObject("ate_rmse_m");
-      json.number("x", ate->x_m);
-      json.number("y", ate->y_m);
-      json.number("z", ate->z_m);
-      json.number("xyz", ate->xyz_m);
-      json.endObject();
-      json.integer("samples", static_cast<long long>(ate->samples));
+      writeAte(*ate);
       json.endObject();
     }
     std::set<long long> visited;
