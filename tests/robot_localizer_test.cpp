@@ -139,13 +139,7 @@ TEST(RobotLocalizerConfig, LoaderReadsAndRejects) {
                           "{relocalizer: {yaw_sectors: 0}}", "{unknown: 1}"}) {
     RobotLocalizerConfig ignored;
     ConfigReader bad_reader(YAML::Load(bad), "test");
-    EXPECT_THROW(
-        {
-          loadRobotLocalizerConfig(bad_reader, ignored);
-          bad_reader.rejectUnknownKeys();
-        },
-        InputError)
-        << bad;
+    EXPECT_THROW(loadRobotLocalizerConfig(bad_reader, ignored), InputError) << bad;
   }
 }
 

@@ -16,6 +16,7 @@ void loadRobotLocalizerConfig(ConfigReader& reader, RobotLocalizerConfig& config
   reader.get("min_coverage", config.min_coverage);
   reader.getSection("mcl", config.mcl, loadMonteCarloLocalizerConfig);
   reader.getSection("relocalizer", config.relocalizer, loadScanRelocalizerConfig);
+  reader.rejectUnknownKeys();
   if (config.verify_scans < 1) reader.fail("verify_scans", "must be at least 1");
   if (!(config.verify_min_fit >= 0.0 && config.verify_min_fit <= 1.0)) reader.fail("verify_min_fit", "must be in [0, 1]");
   if (!(config.verify_margin >= 0.0)) reader.fail("verify_margin", "must be >= 0");

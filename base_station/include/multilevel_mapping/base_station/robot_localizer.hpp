@@ -33,8 +33,8 @@ struct RobotLocalizerConfig {
   double min_coverage = 0.6;
 };
 
-/// Reads the keys of RobotLocalizerConfig: scan_matched_hypotheses, relocalize_period_s and the
-/// sections mcl and relocalizer; throws InputError on unknown keys or bad values.
+/// Reads the keys of RobotLocalizerConfig (the fields by name, and the sections mcl and
+/// relocalizer); throws InputError on unknown keys or bad values.
 void loadRobotLocalizerConfig(ConfigReader& reader, RobotLocalizerConfig& config);
 
 /// What one scan did to the robot's localization.
