@@ -4,6 +4,7 @@
 // 0.05 m; the robot laps the hall. MclMapUpdate/ours/<cells>: setLevelMap (distance transform
 // and log-likelihood table) on a 400 x 300 and a 1000 x 1000 grid.
 #include "multilevel_mapping/base_station/monte_carlo_localizer.hpp"
+#include "wall_segments.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -14,73 +15,25 @@ namespace {
 
 using namespace mlm;
 using namespace mlm::base_station;
-
-struct Segment {
-  Vector2 a, b;
-};
-
-void addBox(std::vector<Segment>& walls, double cx, double cy, double sx, double sy) {
-  const Vector2 c(cx, cy), h(sx / 2, sy / 2);
-  const Vector2 p[4] = {c - h, c + Vector2(h.x(), -h.y()), c + h, c + Vector2(-h.x(), h.y())};
-  for (int i = 0; i < 4; ++i) walls.push_back({p[i], p[(i + 1) % 4]});
-}
+using namespace mlm::base_station::test;
 
 // Level 0 of two_level_ramp.yaml as the 2D LiDAR sees it: walls, ramp side walls, the sides of
 // the 1 m platform and the boxes.
 std::vector<Segment> groundFloor() {
+  const auto boxAround = [](double cx, double cy, double sx, double sy) {
+    return box(cx - sx / 2, cy - sy / 2, cx + sx / 2, cy + sy / 2);
+  };
   std::vector<Segment> walls = {
       {{0, 7}, {2.5, 7}}, {{3.7, 7}, {10, 7}}, {{11.2, 7}, {16, 7}}, {{17.4, 7}, {20, 7}},
       {{7, 0}, {7, 3}}, {{7, 4.2}, {7, 7}}, {{14, 0}, {14, 3}}, {{14, 4.2}, {14, 7}},
       {{7.3287, 10.65}, {13, 10.65}}, {{7.3287, 12.35}, {13, 12.35}},
       {{13, 12.35}, {13, 14}}, {{13, 14}, {19, 14}}, {{19, 14}, {19, 9}}, {{19, 9}, {13, 9}},
       {{13, 9}, {13, 10.65}}};
-  addBox(walls, 10, 7.5, 20, 15);  // outer walls
-  addBox(walls, 3.5, 3.0, 0.8, 0.6);
-  addBox(walls, 10.5, 5.0, 1.0, 1.0);
-  addBox(walls, 17.2, 4.0, 0.6, 1.2);
-  addBox(walls, 3.8, 10.5, 0.8, 0.8);
-  return walls;
-}
-
-double distanceTo(const Vector2& p, const Segment& s) {
-  const Vector2 e = s.b - s.a;
-  const double t = std::clamp((p - s.a).dot(e) / e.squaredNorm(), 0.0, 1.0);
-  return (s.a + t * e - p).norm();
-}
-
-OccupancyGrid rasterise(const std::vector<Segment>& walls) {
-  OccupancyGrid grid(0.05, 400, 300, Pose2::Identity());
-  for (int r = 0; r < grid.height(); ++r) {
-    for (int c = 0; c < grid.width(); ++c) {
-      const Vector2 p = grid.cellCenter(CellIndex(c, r));
-      double nearest = std::numeric_limits<double>::infinity();
-      for (const Segment& s : walls) nearest = std::min(nearest, distanceTo(p, s));
-      grid.setLogOdds(CellIndex(c, r), nearest <= 0.03 ? 3.5f : -2.0f);
-    }
-  }
-  return grid;
-}
-
-Observation scanAt(const std::vector<Segment>& walls, const Pose2& T_map_base, std::mt19937_64& rng) {
-  std::normal_distribution<double> noise(0.0, 0.01);
-  Observation obs;
-  const Vector2 origin = T_map_base.translation();
-  for (int i = 0; i < 360; ++i) {
-    const double angle = -M_PI + i * M_PI / 180.0;
-    const Vector2 d = T_map_base.linear() * Vector2(std::cos(angle), std::sin(angle));
-    double best = std::numeric_limits<double>::infinity();
-    for (const Segment& s : walls) {
-      const Vector2 e = s.b - s.a;
-      const double den = d.x() * e.y() - d.y() * e.x();
-      if (std::abs(den) < 1e-12) continue;
-      const Vector2 w = s.a - origin;
-      const double t = (w.x() * e.y() - w.y() * e.x()) / den;
-      const double u = (w.x() * d.y() - w.y() * d.x()) / den;
-      if (t > 0.0 && u >= 0.0 && u <= 1.0) best = std::min(best, t);
-    }
-    if (best < 12.0) obs.endpoints_in_base.push_back(T_map_base.inverse() * (origin + (best + noise(rng)) * d));
-  }
-  return obs;
+  walls = join(walls, box(0, 0, 20, 15));  // outer walls
+  walls = join(walls, boxAround(3.5, 3.0, 0.8, 0.6));
+  walls = join(walls, boxAround(10.5, 5.0, 1.0, 1.0));
+  walls = join(walls, boxAround(17.2, 4.0, 0.6, 1.2));
+  return join(walls, boxAround(3.8, 10.5, 0.8, 0.8));
 }
 
 struct Lap {
@@ -94,7 +47,7 @@ const Lap& lap() {
   static const Lap data = [] {
     Lap lap;
     const std::vector<Segment> walls = groundFloor();
-    lap.grid = rasterise(walls);
+    lap.grid = rasterise(walls, 0, 0, 20, 15);
     const Vector2 corners[5] = {{1.5, 8}, {6.5, 8}, {6.5, 14}, {1.5, 14}, {1.5, 8}};
     std::mt19937_64 rng(1);
     for (int leg = 0; leg < 4; ++leg) {
@@ -104,7 +57,7 @@ const Lap& lap() {
       for (int k = 0; k < steps; ++k) {
         const Vector2 p = corners[leg] + delta * (static_cast<double>(k) / steps);
         lap.poses.push_back(makePose2(p.x(), p.y(), yaw));
-        lap.scans.push_back(scanAt(walls, lap.poses.back(), rng));
+        lap.scans.push_back(scan(walls, lap.poses.back(), rng, 360));
       }
     }
     return lap;

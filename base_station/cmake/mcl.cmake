@@ -19,5 +19,6 @@ mlm_add_gtest(mcl_levels_test mlm_mcl)
 # setLevelMap on 400x300 and 1000x1000 grids.
 add_executable(mcl_bench ${PROJECT_SOURCE_DIR}/bench/mcl_bench.cpp)
 target_link_libraries(mcl_bench PRIVATE mlm_mcl benchmark::benchmark)
+target_include_directories(mcl_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # wall_segments.hpp
 target_compile_definitions(mcl_bench PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mlm_target_options(mcl_bench)
