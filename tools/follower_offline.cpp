@@ -41,13 +41,6 @@ int usage(const char* message) {
   return 2;
 }
 
-std::string worldPath(const std::string& world) {
-  if (world.find('/') != std::string::npos || world.find(".yaml") != std::string::npos) {
-    return world;
-  }
-  return MLM_SOURCE_DIR "/sim/worlds/" + world + ".yaml";
-}
-
 struct LevelError {
   double sum_dx2 = 0.0, sum_dy2 = 0.0;
   std::size_t count = 0;
@@ -58,7 +51,7 @@ int run(const Options& options) {
   mlm::sim::SimNodeConfig sim_node;
   mlm::sim::loadSimNodeConfig(sim_reader, false, sim_node);
   sim_node.sim.seed = options.seed;
-  mlm::sim::World world = mlm::sim::loadWorld(worldPath(options.world));
+  mlm::sim::World world = mlm::sim::loadWorld(mlm::tools::worldPath(options.world));
   // Other robots keep their place (their index seeds the noise streams) but sense nothing.
   bool found = false;
   for (mlm::sim::RobotSpec& spec : world.robots) {

@@ -50,13 +50,6 @@ int usage(const char* message) {
   return 2;
 }
 
-std::string worldPath(const std::string& world) {
-  if (world.find('/') != std::string::npos || world.find(".yaml") != std::string::npos) {
-    return world;
-  }
-  return MLM_SOURCE_DIR "/sim/worlds/" + world + ".yaml";
-}
-
 struct Record {
   follower::SyncedScan input;  // T_odom_base: horizontal odometry (see HorizontalOdometry)
   Pose3 truth;
@@ -168,7 +161,7 @@ void printTimes(const char* what, const std::vector<std::optional<double>>& time
 }
 
 int run(const Options& options) {
-  const std::string world_path = worldPath(options.world);
+  const std::string world_path = mlm::tools::worldPath(options.world);
   const sim::World world = sim::loadWorld(world_path);
   const base_station::LevelLayout layout = base_station::loadLevelLayout(world_path);
   ConfigReader reader = ConfigReader::fromFile(options.config);

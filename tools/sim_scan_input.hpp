@@ -1,11 +1,22 @@
-// A simulated robot frame as the follower core's input (scan, odometry, IMU attitude with the
-// gyro's heading), for the offline tools that run the cores on the simulator without ROS.
+// For the offline tools that run the cores on the simulator without ROS: a world named on the
+// command line, and a simulated robot frame as the follower core's input (scan, odometry, IMU
+// attitude with the gyro's heading).
 #pragma once
 
 #include "multilevel_mapping/follower/scan_sync.hpp"
 #include "multilevel_mapping/sim/simulator.hpp"
 
+#include <string>
+
 namespace mlm::tools {
+
+/// A built-in world's file (sim/worlds/<name>.yaml), or `world` itself when it is a path.
+inline std::string worldPath(const std::string& world) {
+  if (world.find('/') != std::string::npos || world.find(".yaml") != std::string::npos) {
+    return world;
+  }
+  return MLM_SOURCE_DIR "/sim/worlds/" + world + ".yaml";
+}
 
 /// `frame` must carry a 2D scan. The gyro's heading is integrated in `gyro_yaw` frame by frame.
 inline follower::SyncedScan syncedScanOf(const sim::RobotFrame& frame,
