@@ -36,6 +36,7 @@ catkin_package(
 add_subdirectory(common)
 add_subdirectory(sim)
 add_subdirectory(follower)
+add_subdirectory(leader)
 add_subdirectory(base_station)
 add_subdirectory(tools)
 add_subdirectory(bench)

@@ -18,7 +18,7 @@ PACKAGES=(
   python3-std-msgs python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs
   python3-rosgraph-msgs
   # core libraries
-  libeigen3-dev libyaml-cpp-dev libembree-dev libnanoflann-dev libcgal-dev libceres-dev
+  libeigen3-dev libyaml-cpp-dev libembree-dev libnanoflann-dev libcgal-dev libceres-dev liboctomap-dev
   nlohmann-json3-dev zlib1g-dev
   # OpenCV: PNG maps and figures of the base station (core, imgproc, imgcodecs), dnn for the ramp detector
   libopencv-dev
