@@ -87,8 +87,7 @@ struct Candidates {
 };
 
 // Near the robot a ramp it stands on or faces rises above the LiDAR; farther away, what shows
-// above it is mostly a wall's top over a nearer obstacle, a scrap that misleads RANSAC and,
-// lying by chance on a ramp's extended plane, would take that plane's footprint far away.
+// above it is mostly a wall's top over a nearer obstacle, a scrap that misleads RANSAC.
 bool mayBeGround(const Eigen::Vector3f& p, const FloorRemovalConfig& config) {
   const double slope = std::tan((config.max_slope_deg + config.slope_margin_deg) * kDegToRad);
   const double r = p.head<2>().norm();
@@ -263,7 +262,6 @@ void assignFootprints(const Candidates& candidates, const FloorRemovalConfig& co
   CellTable table(2 * candidates.lowest.size());
   std::vector<std::uint8_t> bits;  // per cell of the table: the planes it went to
   for (const Eigen::Vector3f& p : candidates.lowest) {
-    if (!mayBeGround(p, config)) continue;
     auto best = static_cast<float>(config.fit_distance_m);
     std::size_t owner = planes.size();
     for (std::size_t k = 0; k < planes.size() && k < 8; ++k) {
