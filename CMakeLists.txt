@@ -24,7 +24,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 
-add_message_files(DIRECTORY msg FILES ImageBox.msg ImageBoxArray.msg LevelGrid.msg MergeStatus.msg
+add_message_files(DIRECTORY msg FILES EdgeFeatures.msg ImageBox.msg ImageBoxArray.msg LevelGrid.msg
+                  LineFeature.msg MergeStatus.msg
                   SimStatus.msg Timing.msg)
 generate_messages(DEPENDENCIES std_msgs nav_msgs)
 

@@ -3,6 +3,8 @@
      where a robot can change level ("" : none). -->
 <launch>
   <arg name="robots" default="[follower]"/>
+  <!-- robots the base station localizes from their 2D <robot>/scan (the leader's pseudo-scan) -->
+  <arg name="localized_robots" default="[follower]"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/run"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="config" default="$(find multilevel_mapping)/config/base_station.yaml"/>
@@ -14,5 +16,6 @@
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="localization/level_layout_file" value="$(arg level_layout_file)"/>
+    <rosparam param="localization/robots" subst_value="true">$(arg localized_robots)</rosparam>
   </node>
 </launch>

@@ -1,4 +1,5 @@
-<!-- Everything on one machine: the simulator, the follower in /follower, the base station.
+<!-- Everything on one machine: the simulator, the follower in /follower, the leader in /leader
+     (leader:=true, for worlds with a leader robot; scripts/demo.sh sets it), the base station.
      The run ends by itself when the route is done (or at the world's max_sim_time_s);
      outputs go to output_dir. drive:=true: the follower explores by cmd_vel.
      Lockstep (default): as fast as the pipeline allows, the same result on any machine.
@@ -12,6 +13,10 @@
   <arg name="rviz" default="false"/>
   <!-- true for worlds whose follower has route: cmd_vel (scripts/demo.sh sets it for them) -->
   <arg name="drive" default="false"/>
+  <!-- true for worlds with a leader (3D LiDAR): its pipeline runs, its grids merge, the base
+       station localizes it from its pseudo-scan, its 2.5D map goes to output_dir -->
+  <arg name="leader" default="false"/>
+  <arg name="robots" value="$(eval '[follower, leader]' if arg('leader') else '[follower]')"/>
   <arg name="lockstep" default="$(eval not arg('rviz'))"/>
   <arg name="realtime_factor" default="$(eval 1.0 if arg('rviz') else 0.0)"/>
 
@@ -20,15 +25,20 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="lockstep" value="$(arg lockstep)"/>
     <arg name="realtime_factor" value="$(arg realtime_factor)"/>
-    <arg name="lockstep_acks" value="[/follower/frame_done, /base_station/frame_done]"/>
-    <arg name="wait_for_topics" value="[/follower/ground_truth]"/>
+    <arg name="lockstep_acks" value="$(eval '[/follower/frame_done, /leader/frame_done, /base_station/frame_done]' if arg('leader') else '[/follower/frame_done, /base_station/frame_done]')"/>
+    <arg name="wait_for_topics" value="$(eval '[/follower/ground_truth, /leader/points]' if arg('leader') else '[/follower/ground_truth]')"/>
   </include>
   <include file="$(find multilevel_mapping)/launch/follower.launch">
     <arg name="robot" value="follower"/>
     <arg name="drive" value="$(arg drive)"/>
   </include>
+  <include if="$(arg leader)" file="$(find multilevel_mapping)/launch/leader.launch">
+    <arg name="robot" value="leader"/>
+    <arg name="export_dir" value="$(arg output_dir)"/>
+  </include>
   <include file="$(find multilevel_mapping)/launch/base_station.launch">
-    <arg name="robots" value="[follower]"/>
+    <arg name="robots" value="$(arg robots)"/>
+    <arg name="localized_robots" value="$(arg robots)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="level_layout_file" value="$(arg world_file)"/>

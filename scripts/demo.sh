@@ -17,15 +17,18 @@ output_dir="${3:-${MLM_ROOT}/output/${name}}"
 # A world whose robot has no route (route: cmd_vel) is driven by the follower's navigator.
 drive=false
 if grep -Eq '^[^#]*route:[[:space:]]*cmd_vel' "${world_file}"; then drive=true; fi
+# A world with a leader robot runs the leader's pipeline too.
+leader=false
+if grep -Eq '^[^#]*kind:[[:space:]]*leader' "${world_file}"; then leader=true; fi
 rm -rf "${output_dir}"
 mkdir -p "${output_dir}"
 # Each run gets its own ROS master on a free port, so a demo never talks to another one.
 port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])')
 export ROS_MASTER_URI="http://localhost:${port}"
 export ROS_HOME="${output_dir}/ros"
-echo "demo: world ${name}, seed ${seed}, follower drives itself: ${drive}, outputs in ${output_dir}"
+echo "demo: world ${name}, seed ${seed}, follower drives itself: ${drive}, leader: ${leader}, outputs in ${output_dir}"
 roslaunch -p "${port}" multilevel_mapping demo.launch world_file:="${world_file}" seed:="${seed}" \
-  output_dir:="${output_dir}" drive:="${drive}" > "${output_dir}/roslaunch.log" 2>&1 &
+  output_dir:="${output_dir}" drive:="${drive}" leader:="${leader}" > "${output_dir}/roslaunch.log" 2>&1 &
 launch_pid=$!
 # Progress lines from the simulator while it runs.
 tail -n +1 -f "${output_dir}/roslaunch.log" --pid "${launch_pid}" | grep --line-buffered -E "\[sim\] |base_station: |WARN|ERROR|FATAL" || true

@@ -17,6 +17,21 @@ for world in "${worlds[@]}"; do
   echo "eval: ${name}"
   if "${MLM_ROOT}/scripts/demo.sh" "${world}" "${SEED}" "${eval_dir}/${name}"; then
     reports+=("${eval_dir}/${name}/report.json")
+    # The leader's pipeline without ROS on the same world, against ground truth: on the
+    # world's own leader route, and on the follower's route (up and down the ramps).
+    world_file="${world}"
+    [ -f "${world_file}" ] || world_file="${MLM_ROOT}/sim/worlds/${world}.yaml"
+    routes=()
+    if grep -Eq '^[^#]*kind:[[:space:]]*leader' "${world_file}"; then routes+=(leader); fi
+    if ! grep -Eq '^[^#]*route:[[:space:]]*cmd_vel' "${world_file}"; then routes+=(follower); fi
+    for route in "${routes[@]}"; do
+      echo "eval: ${name}: leader pipeline offline on the ${route}'s route"
+      "${MLM_BUILD_DIR}/devel/lib/multilevel_mapping/mlm_leader_offline" --world "${world_file}" \
+        --route "${route}" --output "${eval_dir}/${name}/leader_offline_${route}" \
+        2> "${eval_dir}/${name}/leader_offline_${route}.log" \
+        | /usr/bin/python3 "${MLM_ROOT}/scripts/add_leader_offline.py" \
+          "${eval_dir}/${name}/report.json" || { echo "eval: ${name}: leader offline failed" >&2; status=1; }
+    done
   else
     echo "eval: ${name} failed" >&2
     status=1

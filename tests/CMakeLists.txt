@@ -8,18 +8,25 @@ mlm_target_options(demo_outputs_test)
 add_rostest(demo_two_level_ramp.test
   ARGS output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_two_level_ramp
   DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
-# The other built-in worlds run to their end in the demo (with a leader: 3D LiDAR and camera).
+# The other built-in worlds run to their end in the demo; four_ramps and mezzanine have a leader
+# (3D LiDAR), whose pipeline runs beside the follower's.
 foreach(world four_ramps mezzanine long_corridor)
+  if(world STREQUAL "long_corridor")
+    set(leader false)
+  else()
+    set(leader true)
+  endif()
   add_rostest(demo_world.test
-    ARGS world:=${world} output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_${world}
-    DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
+    ARGS world:=${world} leader:=${leader}
+         output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_${world}
+    DEPENDENCIES demo_outputs_test sim_node follower_node leader_node base_station_node)
 endforeach()
 
 # The follower explores a world with no route by itself (cmd_vel) and maps its floor.
 add_rostest(follower_explore.test
   DEPENDENCIES sim_node follower_node ${PROJECT_NAME}_generate_messages_py)
 
-mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_base_station_core)
+mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_leader_core mlm_base_station_core)
 
 # The pipeline on a recorded bag instead of the simulator.
 add_test(NAME replay_test COMMAND ${PROJECT_SOURCE_DIR}/tests/replay_test.sh ${CMAKE_BINARY_DIR})

@@ -1,6 +1,7 @@
 // Every shipped config and world file loads through the loader its node uses.
 #include "multilevel_mapping/base_station/node_config.hpp"
 #include "multilevel_mapping/follower/node_config.hpp"
+#include "multilevel_mapping/leader/node_config.hpp"
 #include "multilevel_mapping/sim/node_config.hpp"
 #include "test_helpers.hpp"
 
@@ -19,6 +20,15 @@ TEST(ConfigFiles, FollowerYamlLoads) {
   follower::loadFollowerNodeConfig(reader, "follower", config);
   EXPECT_EQ(config.map_frame, "follower/map");
   EXPECT_DOUBLE_EQ(config.mapper.resolution_m, 0.05);
+}
+
+TEST(ConfigFiles, LeaderYamlLoads) {
+  ConfigReader reader = ConfigReader::fromFile(kSource + "/config/leader.yaml");
+  leader::LeaderNodeConfig config;
+  leader::loadLeaderNodeConfig(reader, "leader", config);
+  EXPECT_EQ(config.map_frame, "leader/map");
+  EXPECT_DOUBLE_EQ(config.mapper.preprocess.voxel_m, 0.1);
+  EXPECT_EQ(config.mapper.preprocess.max_points, config.max_cloud_points);
 }
 
 TEST(ConfigFiles, BaseStationYamlLoads) {

@@ -33,6 +33,9 @@ struct Params {
   /// The base station's Monte Carlo localization of the follower: ATE RMSE in x and in y
   /// (0: unchecked).
   double max_localization_ate_xy_m = 0.0;
+  /// The leader (worlds with one): its LiDAR odometry's ATE RMSE in x, y and z, and its 2.5D
+  /// map's exports (0: no leader in this run).
+  double max_leader_ate_m = 0.0;
 };
 Params g_params;
 
@@ -159,6 +162,29 @@ TEST_F(DemoOutputs, LocalizationInTheMergedMapIsAccurate) {
   EXPECT_LE(rmse[1], g_params.max_localization_ate_xy_m) << "localization ATE RMSE in y";
 }
 
+TEST_F(DemoOutputs, LeaderTrajectoryIsAccurateAndIts25dMapWasExported) {
+  if (!(g_params.max_leader_ate_m > 0.0)) GTEST_SKIP() << "no leader in this run";
+  ASSERT_TRUE(fs::exists(out("report.json")));
+  const YAML::Node leader = YAML::LoadFile(out("report.json").string())["robots"]["leader"];
+  ASSERT_TRUE(leader.IsDefined()) << "report.json has no leader";
+  const mlm::Trajectory estimate = mlm::readTum(out("trajectories/leader_estimate.tum").string());
+  const mlm::Trajectory truth = mlm::readTum(out("trajectories/leader_ground_truth.tum").string());
+  std::size_t samples = 0;
+  const auto rmse = independentAte(estimate, truth, &samples);
+  ASSERT_GT(samples, 100u);
+  EXPECT_NEAR(leader["ate_rmse_m"]["xyz"].as<double>(), rmse[3], 1e-6);
+  std::printf("[ demo ] leader ATE RMSE x %.3f y %.3f z %.3f xyz %.3f m over %zu poses\n",
+              rmse[0], rmse[1], rmse[2], rmse[3], samples);
+  const char* axes[] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LE(rmse[i], g_params.max_leader_ate_m) << "leader ATE RMSE in " << axes[i];
+  }
+  for (const char* file : {"map_25d.bt", "map_25d.ply", "map_25d.pcd", "elevation_level_0.png"}) {
+    ASSERT_TRUE(fs::exists(out(file))) << file;
+    EXPECT_GT(fs::file_size(out(file)), 1000u) << file;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -176,6 +202,7 @@ int main(int argc, char** argv) {
   private_nh.param("max_ate_xy_m", g_params.max_ate_xy_m, g_params.max_ate_xy_m);
   private_nh.param("max_localization_ate_xy_m", g_params.max_localization_ate_xy_m,
                    g_params.max_localization_ate_xy_m);
+  private_nh.param("max_leader_ate_m", g_params.max_leader_ate_m, g_params.max_leader_ate_m);
   // A report left by an earlier run would pass for this one's: start from an empty folder. The
   // base station writes nothing before the run ends, so this races with nothing.
   std::error_code ignored;

@@ -24,10 +24,10 @@ enum class LeaderRoute {
   kFollower,  ///< the follower's route with leader sensors: it climbs the ramps
 };
 
-/// The world with exactly one robot, named "leader", carrying lidar3d, imu and odometry (no
-/// camera: it costs time and the leader's LiDAR pipeline does not use it).
-inline sim::World leaderWorld(const std::string& name, LeaderRoute route) {
-  sim::World world = sim::loadWorld(builtInWorldPath(name));
+/// `world` with exactly one robot, named "leader", carrying lidar3d, imu and odometry (no
+/// camera: it costs time and the leader's LiDAR pipeline does not use it). Throws
+/// std::invalid_argument when the world has no such route.
+inline sim::World leaderWorldFrom(sim::World world, LeaderRoute route) {
   const sim::RobotKind wanted =
       route == LeaderRoute::kLeader ? sim::RobotKind::kLeader : sim::RobotKind::kFollower;
   std::optional<sim::RobotSpec> chosen;
@@ -37,7 +37,11 @@ inline sim::World leaderWorld(const std::string& name, LeaderRoute route) {
       break;
     }
   }
-  if (!chosen) throw std::invalid_argument("world " + name + " has no such route for a leader");
+  if (!chosen) {
+    throw std::invalid_argument("world " + world.name + " has no " +
+                                (route == LeaderRoute::kLeader ? "leader" : "follower") +
+                                " with a waypoint route");
+  }
   chosen->name = "leader";
   chosen->kind = sim::RobotKind::kLeader;
   chosen->sensors = sim::SensorSet{};
@@ -46,6 +50,11 @@ inline sim::World leaderWorld(const std::string& name, LeaderRoute route) {
   chosen->sensors.odometry = true;
   world.robots = {*chosen};
   return world;
+}
+
+/// leaderWorldFrom of the built-in world `name`.
+inline sim::World leaderWorld(const std::string& name, LeaderRoute route) {
+  return leaderWorldFrom(sim::loadWorld(builtInWorldPath(name)), route);
 }
 
 /// Every `every`-th frame of the leader's whole run (the first one included).

@@ -14,3 +14,9 @@ target_link_libraries(mlm_localize_offline PRIVATE mlm_base_station_core mlm_sim
 target_compile_definitions(mlm_localize_offline PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mlm_target_options(mlm_localize_offline)
 include(cmake/log_replay.cmake)
+
+# The leader's pipeline on a simulated world without ROS, measured against ground truth.
+add_executable(mlm_leader_offline leader_offline.cpp)
+target_link_libraries(mlm_leader_offline PRIVATE mlm_leader_core mlm_leader_map_eval mlm_sim_core)
+target_compile_definitions(mlm_leader_offline PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+mlm_target_options(mlm_leader_offline)

@@ -178,7 +178,9 @@ class SimNode {
     std::vector<std::pair<std::string, const ros::Publisher*>> needed;
     for (const auto& [name, io] : robots_) {
       if (acks_.count("/" + name + "/" + topics::kFrameDone) == 0) continue;
-      for (const ros::Publisher* pub : {&io.scan, &io.points, &io.image, &io.odom, &io.imu}) {
+      // Not the camera: a robot's pipeline may map without it (the leader's LiDAR pipeline
+      // does), and a camera consumer that acknowledges frames is waited for by its own ack.
+      for (const ros::Publisher* pub : {&io.scan, &io.points, &io.odom, &io.imu}) {
         if (*pub) needed.emplace_back(pub->getTopic(), pub);
       }
     }

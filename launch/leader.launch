@@ -1,0 +1,14 @@
+<!-- One leader robot's pipeline, in the robot's namespace. export_dir: where the 2.5D map goes
+     at the end of a simulated run (empty: nowhere). -->
+<launch>
+  <arg name="robot" default="leader"/>
+  <arg name="config" default="$(find multilevel_mapping)/config/leader.yaml"/>
+  <arg name="export_dir" default=""/>
+  <group ns="$(arg robot)">
+    <node pkg="multilevel_mapping" type="leader_node" name="leader_node" output="screen">
+      <rosparam command="load" file="$(arg config)"/>
+      <param name="robot_id" value="$(arg robot)"/>
+      <param name="export_dir" value="$(arg export_dir)"/>
+    </node>
+  </group>
+</launch>

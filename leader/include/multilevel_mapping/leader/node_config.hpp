@@ -1,0 +1,32 @@
+// leader_node's parameters (config/leader.yaml), loaded without ROS so that a test can load
+// the shipped file.
+#pragma once
+
+#include "multilevel_mapping/common/config.hpp"
+#include "multilevel_mapping/leader/leader_mapper.hpp"
+
+#include <string>
+
+namespace mlm::leader {
+
+struct LeaderNodeConfig {
+  std::string robot_id = "leader";
+  std::string map_frame;   ///< default <robot_id>/map
+  std::string odom_frame;  ///< default <robot_id>/odom
+  std::string base_frame;  ///< default <robot_id>/base_link
+  double publish_period_s = 1.0;  ///< between LevelGrid publications [s, ROS time]
+  /// Where the 2.5D map goes at the end of a simulated run or on shutdown (map_25d.bt,
+  /// map_25d.ply, map_25d.pcd, elevation_level_<k>.png); empty: nowhere.
+  std::string export_dir;
+  /// Clouds larger than this many points are cut to it, with a warning [points]. 10x a VLP-16
+  /// turn is 288,000.
+  int max_cloud_points = 300000;
+  LeaderMapperConfig mapper;
+};
+
+/// Reads the keys above (section `mapper` as loadLeaderMapperConfig); throws InputError on an
+/// unknown key or a bad value. `default_robot_id` names the robot when the file does not.
+void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot_id,
+                          LeaderNodeConfig& config);
+
+}  // namespace mlm::leader

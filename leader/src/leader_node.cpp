@@ -1,0 +1,305 @@
+// leader_node: the leader's pipeline core on ROS topics. Subscribes to its 3D LiDAR clouds,
+// wheel odometry and IMU; publishes its pose, tf <robot>/map -> <robot>/odom, the edge features
+// F_L:A and their pseudo-scan, one LevelGrid (OM_A) per level, its processing times and a
+// frame_done acknowledgement per cloud for the simulator's lockstep. At the end of a simulated
+// run (and on shutdown) it writes the 2.5D map to export_dir.
+#include "multilevel_mapping/follower/sensor_conversions.hpp"
+#include "multilevel_mapping/leader/cloud_conversions.hpp"
+#include "multilevel_mapping/leader/leader_export.hpp"
+#include "multilevel_mapping/leader/node_config.hpp"
+#include "multilevel_mapping/ros/ros_conversions.hpp"
+
+#include <multilevel_mapping/EdgeFeatures.h>
+#include <multilevel_mapping/LevelGrid.h>
+#include <multilevel_mapping/SimStatus.h>
+#include <multilevel_mapping/Timing.h>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/LaserScan.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/Header.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <algorithm>
+#include <optional>
+
+namespace mlm::leader {
+namespace topics {
+constexpr char kPoints[] = "points";
+constexpr char kOdom[] = "odom";
+constexpr char kImu[] = "imu";
+constexpr char kSimStatus[] = "/sim/status";
+constexpr char kPose[] = "pose";
+constexpr char kScan[] = "scan";  // the pseudo-scan: what the base station localizes with
+constexpr char kEdgeFeatures[] = "edge_features";
+constexpr char kLevelGrid[] = "level_grid";
+constexpr char kTiming[] = "timing";
+constexpr char kFrameDone[] = "frame_done";
+}  // namespace topics
+
+class LeaderNode {
+ public:
+  LeaderNode(ros::NodeHandle nh, ros::NodeHandle private_nh) : nh_(nh), tf_listener_(tf_buffer_) {
+    ConfigReader params = ros_conversions::privateParams(private_nh);
+    std::string ns = nh_.getNamespace();
+    ns.erase(std::remove(ns.begin(), ns.end(), '/'), ns.end());
+    loadLeaderNodeConfig(params, ns.empty() ? "leader" : ns, config_);
+    pose_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(topics::kPose, 100);
+    scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>(topics::kScan, 100);
+    features_pub_ = nh_.advertise<multilevel_mapping::EdgeFeatures>(topics::kEdgeFeatures, 10);
+    grid_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kLevelGrid, 10, true);
+    timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
+    done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
+    // Deep queues: a mapper would rather lag than lose turns.
+    points_sub_ = nh_.subscribe(topics::kPoints, 100, &LeaderNode::onCloud, this);
+    odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &LeaderNode::onOdometry, this);
+    imu_sub_ = nh_.subscribe(topics::kImu, 2000, &LeaderNode::onImu, this);
+    status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &LeaderNode::onSimStatus, this);
+  }
+
+  ~LeaderNode() { exportMap(); }
+
+ private:
+  void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg) {
+    const ros::Time stamp = msg->header.stamp;
+    if (const auto problem = cloudProblem(*msg)) {
+      ROS_WARN_THROTTLE(5.0, "[%s] cloud at %.3f s on %s skipped: %s", config_.robot_id.c_str(),
+                        stamp.toSec(), points_sub_.getTopic().c_str(), problem->c_str());
+      acknowledge(stamp);
+      return;
+    }
+    if (!mountKnown(msg->header.frame_id)) {
+      acknowledge(stamp);
+      return;
+    }
+    const std::size_t points = static_cast<std::size_t>(msg->width) * msg->height;
+    if (points > static_cast<std::size_t>(config_.max_cloud_points)) {
+      ROS_WARN_THROTTLE(5.0, "[%s] cloud at %.3f s has %zu points, more than max_cloud_points "
+                        "%d: only the first %d are used (is this the right sensor?)",
+                        config_.robot_id.c_str(), stamp.toSec(), points,
+                        config_.max_cloud_points, config_.max_cloud_points);
+    }
+    if (!sync_.addCloud(fromPointCloud2(*msg))) {
+      ROS_WARN_THROTTLE(5.0, "[%s] cloud at %.3f s is older than the previous one: dropped",
+                        config_.robot_id.c_str(), stamp.toSec());
+      acknowledge(stamp);
+    }
+    processReady();
+  }
+
+  void onOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
+    sync_.addOdometry(msg->header.stamp.toSec(), toPose2(ros_conversions::fromPoseMsg(msg->pose.pose)));
+    processReady();
+  }
+
+  void onImu(const sensor_msgs::Imu::ConstPtr& msg) {
+    sync_.addAttitude(msg->header.stamp.toSec(), follower::attitudeFromImuMsg(*msg, gyro_yaw_));
+    processReady();
+  }
+
+  void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
+    if (msg->done && !final_stamp_) {
+      final_stamp_ = msg->header.stamp;
+      finishIfDue();
+    }
+  }
+
+  /// The LiDAR mount from tf, once; a cloud in a frame tf does not know is skipped.
+  bool mountKnown(const std::string& frame_id) {
+    if (mapper_ && frame_id == lidar_frame_) return true;
+    if (mapper_) {
+      ROS_WARN_THROTTLE(5.0, "[%s] cloud in frame '%s' skipped: this node maps clouds of '%s' "
+                        "(one LiDAR per leader)", config_.robot_id.c_str(), frame_id.c_str(),
+                        lidar_frame_.c_str());
+      return false;
+    }
+    try {
+      const geometry_msgs::TransformStamped T = tf_buffer_.lookupTransform(
+          config_.base_frame, frame_id, ros::Time(0), ros::Duration(0.5));
+      geometry_msgs::Pose pose;
+      pose.position.x = T.transform.translation.x;
+      pose.position.y = T.transform.translation.y;
+      pose.position.z = T.transform.translation.z;
+      pose.orientation = T.transform.rotation;
+      const Pose3 T_base_lidar = ros_conversions::fromPoseMsg(pose);
+      const Vector3 rpy = rollPitchYawOf(T_base_lidar);
+      for (int i = 0; i < 3; ++i) {
+        config_.mapper.odometry.lidar_xyz_in_base_m[static_cast<std::size_t>(i)] = T_base_lidar.translation()[i];
+        config_.mapper.odometry.lidar_rpy_in_base_rad[static_cast<std::size_t>(i)] = rpy[i];
+      }
+      mapper_.emplace(config_.mapper);
+      lidar_frame_ = frame_id;
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(5.0, "[%s] cloud in frame '%s' skipped: no tf %s -> %s (%s); publish the "
+                        "LiDAR's mount (robot_state_publisher or the simulator)",
+                        config_.robot_id.c_str(), frame_id.c_str(), config_.base_frame.c_str(),
+                        frame_id.c_str(), e.what());
+    }
+    return mapper_.has_value();
+  }
+
+  void processReady() {
+    if (!mapper_) return;
+    sync_.setImuExpected(imu_sub_.getNumPublishers() > 0);
+    for (const SyncedCloud& input : sync_.popReady()) {
+      const LeaderScanResult result = mapper_->processCloud(input);
+      const ros::Time stamp(input.cloud.stamp_s);
+      last_stamp_ = stamp;
+      warnAbout(result, input);
+      scan_timings_ms_.push_back(result.times_ms.scan + result.times_ms.grid);
+      odometry_timings_ms_.push_back(result.times_ms.odometry);
+      publishPose(result, input, stamp);
+      scan_pub_.publish(toLaserScanMsg(result.features.pseudo_scan, lidar_frame_));
+      features_pub_.publish(toEdgeFeaturesMsg(result.features, input.cloud.stamp_s, lidar_frame_));
+      if (result.level.new_level) {
+        ROS_INFO("[%s] entered new level %d at height %.2f m", config_.robot_id.c_str(),
+                 result.level.level, result.T_map_base.translation().z());
+      }
+      if ((stamp - last_grid_publish_).toSec() >= config_.publish_period_s) publishGrids();
+      finishIfDue();
+      acknowledge(stamp);
+    }
+    if (sync_.droppedClouds() > reported_dropped_) {
+      reported_dropped_ = sync_.droppedClouds();
+      ROS_WARN_THROTTLE(5.0, "[%s] %zu clouds dropped so far: no odometry around their stamps "
+                        "(is %s published?)", config_.robot_id.c_str(), reported_dropped_,
+                        odom_sub_.getTopic().c_str());
+    }
+  }
+
+  void warnAbout(const LeaderScanResult& result, const SyncedCloud& input) {
+    const PreprocessStats& s = result.preprocess;
+    if (s.output == 0) {
+      ROS_WARN_THROTTLE(5.0, "[%s] cloud at %.3f s has no usable point (%zu given: %zu NaN or "
+                        "infinite, %zu out of range, %zu outside the ROI): nothing mapped, the "
+                        "pose follows odometry", config_.robot_id.c_str(), input.cloud.stamp_s,
+                        s.input, s.non_finite, s.out_of_range, s.outside_roi);
+    } else if (!result.odometry.registered()) {
+      ROS_WARN_THROTTLE(5.0, "[%s] cloud at %.3f s (%zu voxels): LiDAR odometry %s, the pose "
+                        "follows wheel odometry and IMU for this turn", config_.robot_id.c_str(),
+                        input.cloud.stamp_s, s.output, odometryStatusName(result.odometry.status));
+    }
+    if (!input.attitude) {
+      ROS_WARN_THROTTLE(5.0, "[%s] no IMU sample around %.3f s (%zu turns so far without): roll "
+                        "and pitch come from the LiDAR odometry alone (is %s published?)",
+                        config_.robot_id.c_str(), input.cloud.stamp_s,
+                        sync_.cloudsWithoutAttitude(), imu_sub_.getTopic().c_str());
+    }
+  }
+
+  /// Tells the simulator's lockstep that the frame at `stamp` was consumed.
+  void acknowledge(const ros::Time& stamp) {
+    std_msgs::Header done;
+    done.stamp = stamp;
+    done.frame_id = ros::this_node::getName();
+    done_pub_.publish(done);
+  }
+
+  void publishPose(const LeaderScanResult& result, const SyncedCloud& input, const ros::Time& stamp) {
+    geometry_msgs::PoseStamped pose;
+    pose.header.stamp = stamp;
+    pose.header.frame_id = config_.map_frame;
+    pose.pose = ros_conversions::toPoseMsg(result.T_map_base);
+    pose_pub_.publish(pose);
+    // map -> odom such that map -> odom -> base_link gives the estimate (odom -> base_link is
+    // the wheels' planar pose, as the simulator and a base driver publish it).
+    const Pose2& w = input.T_odom_base;
+    const Pose3 T_odom_base = makePose3(Vector3(w.translation().x(), w.translation().y(), 0.0),
+                                        0.0, 0.0, yawOf(w));
+    geometry_msgs::TransformStamped tf;
+    tf.header = pose.header;
+    tf.child_frame_id = config_.odom_frame;
+    tf.transform = ros_conversions::toTransformMsg(result.T_map_base * T_odom_base.inverse());
+    tf_broadcaster_.sendTransform(tf);
+  }
+
+  void publishGrids() {
+    last_grid_publish_ = last_stamp_;
+    for (const auto& [level, grid] : mapper_->grids()) {
+      if (grid.width() == 0) continue;
+      multilevel_mapping::LevelGrid msg;
+      msg.header.stamp = last_stamp_;
+      msg.header.frame_id = config_.map_frame;
+      msg.robot_id = config_.robot_id;
+      msg.level_id = level;
+      msg.level_height_m = grid.levelHeight();
+      msg.grid = ros_conversions::toOccupancyGridMsg(grid, config_.map_frame, last_stamp_,
+                                                     grid.levelHeight());
+      grid_pub_.publish(msg);
+    }
+    publishTiming("leader_scan", scan_timings_ms_);
+    publishTiming("leader_odometry", odometry_timings_ms_);
+  }
+
+  void publishTiming(const char* module, std::vector<double>& samples_ms) {
+    if (samples_ms.empty()) return;
+    multilevel_mapping::Timing timing;
+    timing.header.stamp = last_stamp_;
+    timing.robot_id = config_.robot_id;
+    timing.module = module;
+    timing.samples_ms.assign(samples_ms.begin(), samples_ms.end());
+    timing_pub_.publish(timing);
+    samples_ms.clear();
+  }
+
+  /// At the end of a simulated run, once the last turn is in: the grids once more, the export.
+  void finishIfDue() {
+    if (!final_stamp_ || finished_ || !mapper_ || last_stamp_ < *final_stamp_) return;
+    finished_ = true;
+    publishGrids();
+    exportMap();
+  }
+
+  void exportMap() {
+    if (config_.export_dir.empty() || !mapper_ || exported_) return;
+    exported_ = true;
+    try {
+      mapper_->deriveLevels();
+      const MapExportSummary summary = exportMap25d(*mapper_, config_.export_dir);
+      ROS_INFO("[%s] 2.5D map written to %s: %s", config_.robot_id.c_str(),
+               config_.export_dir.c_str(), summary.describe().c_str());
+    } catch (const std::exception& e) {
+      ROS_ERROR("[%s] 2.5D map export to %s failed: %s", config_.robot_id.c_str(),
+                config_.export_dir.c_str(), e.what());
+    }
+  }
+
+  ros::NodeHandle nh_;
+  LeaderNodeConfig config_;
+  std::optional<LeaderMapper> mapper_;  // once the LiDAR mount is known
+  std::string lidar_frame_;
+  CloudSynchronizer sync_;
+  follower::GyroYawIntegrator gyro_yaw_;
+  std::optional<ros::Time> final_stamp_;
+  bool finished_ = false;
+  bool exported_ = false;
+  ros::Time last_stamp_;
+  ros::Time last_grid_publish_;
+  std::vector<double> scan_timings_ms_;
+  std::vector<double> odometry_timings_ms_;
+  std::size_t reported_dropped_ = 0;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  tf2_ros::TransformBroadcaster tf_broadcaster_;
+  ros::Publisher pose_pub_, scan_pub_, features_pub_, grid_pub_, timing_pub_, done_pub_;
+  ros::Subscriber points_sub_, odom_sub_, imu_sub_, status_sub_;
+};
+
+}  // namespace mlm::leader
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "leader");
+  try {
+    mlm::leader::LeaderNode node{ros::NodeHandle(), ros::NodeHandle("~")};
+    ros::spin();
+  } catch (const mlm::InputError& e) {
+    ROS_FATAL("leader: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,26 @@
+#include "multilevel_mapping/leader/node_config.hpp"
+
+namespace mlm::leader {
+
+void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot_id,
+                          LeaderNodeConfig& config) {
+  config.robot_id = default_robot_id;
+  reader.get("robot_id", config.robot_id);
+  if (config.robot_id.empty()) reader.fail("robot_id", "must not be empty");
+  config.map_frame = config.robot_id + "/map";
+  config.odom_frame = config.robot_id + "/odom";
+  config.base_frame = config.robot_id + "/base_link";
+  reader.get("map_frame", config.map_frame);
+  reader.get("odom_frame", config.odom_frame);
+  reader.get("base_frame", config.base_frame);
+  reader.get("publish_period_s", config.publish_period_s);
+  reader.get("export_dir", config.export_dir);
+  reader.get("max_cloud_points", config.max_cloud_points);
+  reader.getSection("mapper", config.mapper, loadLeaderMapperConfig);
+  reader.rejectUnknownKeys();
+  if (!(config.publish_period_s > 0.0)) reader.fail("publish_period_s", "must be positive");
+  if (config.max_cloud_points < 1) reader.fail("max_cloud_points", "must be at least 1");
+  config.mapper.preprocess.max_points = config.max_cloud_points;
+}
+
+}  // namespace mlm::leader

@@ -1,0 +1,250 @@
+// mlm_leader_offline: the leader's whole pipeline on a simulated world, without ROS, measured
+// against the simulator's ground truth.
+//   mlm_leader_offline --world <name or file> [--route leader|follower] [--config leader.yaml]
+//                      [--output DIR]
+// --route follower: a leader drives the follower's route (up and down the ramps). Prints one
+// JSON object: trajectory ATE per axis (LiDAR odometry, and wheel+IMU dead reckoning beside
+// it), floor removal shares on the raw points, OM_A's occupied cells near the world's walls,
+// the 2.5D map's surface height error and cross-level overwrites, stage times and map memory.
+// --output writes the 2.5D map exports and the TUM trajectories there. Exit 1 on bad input.
+#include "multilevel_mapping/common/errors.hpp"
+#include "multilevel_mapping/common/metrics.hpp"
+#include "multilevel_mapping/common/trajectory.hpp"
+#include "multilevel_mapping/leader/leader_export.hpp"
+#include "multilevel_mapping/leader/leader_mapper.hpp"
+#include "multilevel_mapping/leader/surface_map_eval.hpp"
+#include "multilevel_mapping/sim/mesh.hpp"
+#include "multilevel_mapping/sim/segment_distance.hpp"
+#include "multilevel_mapping/sim/simulator.hpp"
+
+#include "../tests/leader_sim.hpp"
+#include "sim_scan_input.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+namespace {
+
+using namespace mlm;
+
+struct Options {
+  std::string world;
+  test::LeaderRoute route = test::LeaderRoute::kLeader;
+  std::string config = MLM_SOURCE_DIR "/config/leader.yaml";
+  std::string output;
+};
+
+Options parse(int argc, char** argv) {
+  Options options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw InputError(arg + ": needs a value");
+      return argv[++i];
+    };
+    if (arg == "--world") {
+      options.world = value();
+    } else if (arg == "--route") {
+      const std::string route = value();
+      if (route != "leader" && route != "follower") throw InputError("--route: leader or follower");
+      options.route = route == "leader" ? test::LeaderRoute::kLeader : test::LeaderRoute::kFollower;
+    } else if (arg == "--config") {
+      options.config = value();
+    } else if (arg == "--output") {
+      options.output = value();
+    } else {
+      throw InputError(arg + ": unknown option");
+    }
+  }
+  if (options.world.empty()) {
+    throw InputError("usage: mlm_leader_offline --world <name or file> [--route leader|follower] "
+                     "[--config leader.yaml] [--output DIR]");
+  }
+  return options;
+}
+
+leader::SyncedCloud syncedCloudOf(const sim::RobotFrame& frame) {
+  leader::SyncedCloud input;
+  input.cloud.stamp_s = frame.stamp_s;
+  input.cloud.points_in_lidar = frame.scan3d->points_in_lidar;
+  input.cloud.surface.reserve(frame.scan3d->surface.size());
+  for (sim::SurfaceClass s : frame.scan3d->surface) input.cloud.surface.push_back(static_cast<std::uint8_t>(s));
+  input.T_odom_base = frame.T_odom_base;
+  Pose3 imu = Pose3::Identity();
+  imu.linear() = frame.imu.orientation.normalized().toRotationMatrix();
+  const Vector3 rpy = rollPitchYawOf(imu);
+  input.attitude = follower::Attitude{rpy.x(), rpy.y(), std::nullopt};
+  return input;
+}
+
+void printAte(const char* key, const std::optional<AteResult>& ate, bool comma = true) {
+  if (!ate) return;
+  std::printf("  \"%s\": {\"x\": %.4f, \"y\": %.4f, \"z\": %.4f, \"xyz\": %.4f, \"samples\": %zu}%s\n",
+              key, ate->x_m, ate->y_m, ate->z_m, ate->xyz_m, ate->samples, comma ? "," : "");
+}
+
+void printTimes(const char* key, const std::vector<double>& samples_ms) {
+  const auto stats = summarize(samples_ms);
+  if (stats) std::printf("    \"%s\": {\"median\": %.3f, \"p99\": %.3f},\n", key, stats->median, stats->p99);
+}
+
+// Share of a level grid's occupied cells within 0.1 m of the world's walls cut at the level's
+// floor plus the 2D LiDAR height (as mlm_evaluate_maps does for the follower's maps).
+double occupiedNearWalls(const OccupancyGrid& grid, const sim::SegmentDistance& cut, std::size_t& occupied) {
+  std::size_t near = 0;
+  occupied = 0;
+  for (int row = 0; row < grid.height(); ++row) {
+    for (int col = 0; col < grid.width(); ++col) {
+      if (grid.state(CellIndex(col, row)) != CellState::kOccupied) continue;
+      ++occupied;
+      near += cut.distanceM(grid.cellCenter(CellIndex(col, row))) <= 0.1;
+    }
+  }
+  return occupied ? static_cast<double>(near) / static_cast<double>(occupied) : 0.0;
+}
+
+// Wheel odometry with the IMU's roll and pitch, integrated in 3D: the baseline that the LiDAR
+// odometry has to beat. The wheels count distance along the surface: on a slope of pitch p,
+// cos(p) of it is horizontal and -sin(p) of it climb (REP 103: nose down is positive pitch).
+class DeadReckoning {
+ public:
+  Pose3 update(const Pose2& T_wheel_base, double roll_rad, double pitch_rad) {
+    if (!previous_) previous_ = T_wheel_base;
+    const Pose2 step = previous_->inverse() * T_wheel_base;
+    previous_ = T_wheel_base;
+    yaw_rad_ = wrapAngle(yaw_rad_ + yawOf(step));
+    const double forward = step.translation().x();
+    position_.head<2>() += Eigen::Rotation2Dd(yaw_rad_) * Vector2(forward * std::cos(pitch_rad), 0.0);
+    position_.z() += -std::sin(pitch_rad) * forward;
+    return makePose3(position_, roll_rad, pitch_rad, yaw_rad_);
+  }
+
+ private:
+  std::optional<Pose2> previous_;
+  Vector3 position_ = Vector3::Zero();
+  double yaw_rad_ = 0.0;
+};
+
+int run(int argc, char** argv) {
+  const Options options = parse(argc, argv);
+  const sim::World world = test::leaderWorldFrom(sim::loadWorld(tools::worldPath(options.world)), options.route);
+  ConfigReader reader = ConfigReader::fromFile(options.config);
+  leader::LeaderMapperConfig config;
+  if (reader.has("mapper")) {
+    ConfigReader section = reader.child("mapper");
+    leader::loadLeaderMapperConfig(section, config);
+  }
+  leader::LeaderMapper mapper(config);
+  sim::Simulator simulator(world, sim::SimConfig{});
+
+  Trajectory estimate, dead_reckoning, truth;
+  DeadReckoning wheels_and_imu;
+  std::optional<Pose3> T_world_start;
+  std::vector<double> t_pre, t_odo, t_floor, t_feat, t_map, t_scan, t_grid;
+  std::size_t ramp_ground = 0, ramp_removed = 0, ramp_other = 0, ramp_kept = 0;
+  std::size_t peak_map_bytes = 0;
+  while (!simulator.done()) {
+    const sim::RobotFrame frame = simulator.step().front();
+    // The map frame is the start pose as the leader knows it: level (the odometry starts at
+    // identity), at the true position and heading.
+    if (!T_world_start) {
+      T_world_start = makePose3(frame.T_world_base.translation(), 0.0, 0.0,
+                                rollPitchYawOf(frame.T_world_base).z());
+    }
+    const leader::FloorRemovalScore before = mapper.floorScore();
+    const leader::SyncedCloud input = syncedCloudOf(frame);
+    const leader::LeaderScanResult result = mapper.processCloud(input);
+    const leader::FloorRemovalScore& after = mapper.floorScore();
+    if (std::abs(rollPitchYawOf(frame.T_world_base).y()) > 3.0 * M_PI / 180.0) {
+      ramp_ground += after.ground_points - before.ground_points;
+      ramp_removed += after.ground_removed - before.ground_removed;
+      ramp_other += after.other_points - before.other_points;
+      ramp_kept += after.other_kept - before.other_kept;
+    }
+    estimate.push_back({frame.stamp_s, *T_world_start * result.T_map_base});
+    dead_reckoning.push_back({frame.stamp_s, *T_world_start * wheels_and_imu.update(
+        input.T_odom_base, input.attitude->roll_rad, input.attitude->pitch_rad)});
+    truth.push_back({frame.stamp_s, frame.T_world_base});
+    t_pre.push_back(result.times_ms.preprocess);
+    t_odo.push_back(result.times_ms.odometry);
+    t_floor.push_back(result.times_ms.floor);
+    t_feat.push_back(result.times_ms.features);
+    t_map.push_back(result.times_ms.map);
+    t_scan.push_back(result.times_ms.scan);
+    t_grid.push_back(result.times_ms.grid);
+    peak_map_bytes = std::max(peak_map_bytes, mapper.voxelMap().memoryBytes() +
+                                                  mapper.surfaceMap().memoryBytes());
+  }
+  mapper.deriveLevels();
+
+  std::printf("{\n  \"world\": \"%s\", \"route\": \"%s\", \"scans\": %zu,\n", world.name.c_str(),
+              options.route == test::LeaderRoute::kLeader ? "leader" : "follower", truth.size());
+  printAte("ate_rmse_m", computeAte(estimate, truth));
+  printAte("dead_reckoning_ate_rmse_m", computeAte(dead_reckoning, truth));
+  const leader::FloorRemovalScore& floor = mapper.floorScore();
+  std::printf("  \"floor_removal\": {\"ground_removed\": %.5f, \"other_kept\": %.5f, "
+              "\"ground_points\": %zu, \"other_points\": %zu",
+              floor.removedShare(), floor.keptShare(), floor.ground_points, floor.other_points);
+  if (ramp_ground + ramp_other > 0) {
+    std::printf(", \"on_ramp_ground_removed\": %.5f, \"on_ramp_other_kept\": %.5f",
+                ramp_ground ? double(ramp_removed) / ramp_ground : 0.0,
+                ramp_other ? double(ramp_kept) / ramp_other : 0.0);
+  }
+  std::printf("},\n");
+
+  // OM_A per level, against the world cut at the level's floor (the leader's map frame is the
+  // world frame moved to its start pose) plus 0.3 m.
+  const auto mesh = sim::buildWorldMesh(world);
+  std::printf("  \"om_a\": {");
+  bool first = true;
+  for (const auto& [level, grid] : mapper.grids()) {
+    OccupancyGrid in_world = grid;
+    const Pose2 T_world_start_2d = toPose2(*T_world_start);
+    in_world.setOrigin(T_world_start_2d * grid.origin());
+    const double floor_z = T_world_start->translation().z() + grid.levelHeight();
+    const sim::SegmentDistance cut(sim::sliceMesh(mesh, floor_z + 0.3));
+    std::size_t occupied = 0;
+    const double share = occupiedNearWalls(in_world, cut, occupied);
+    std::printf("%s\"%d\": {\"height_m\": %.3f, \"occupied_cells\": %zu, "
+                "\"occupied_within_0_1m_of_wall\": %.4f}", first ? "" : ", ", level, floor_z,
+                occupied, share);
+    first = false;
+  }
+  std::printf("},\n");
+
+  const leader::SurfaceMapErrors map = leader::evaluateSurfaceMap(mapper.surfaceMap(), world, *T_world_start);
+  std::printf("  \"map\": {%s},\n", map.json().c_str());
+  std::printf("  \"timings_ms\": {\n");
+  printTimes("leader_preprocess", t_pre);
+  printTimes("leader_floor_removal", t_floor);
+  printTimes("leader_edge_features", t_feat);
+  printTimes("leader_map_insert", t_map);
+  printTimes("leader_grid", t_grid);
+  printTimes("leader_odometry", t_odo);
+  const auto scan = summarize(t_scan);
+  std::printf("    \"leader_scan\": {\"median\": %.3f, \"p99\": %.3f}\n  },\n", scan->median, scan->p99);
+  std::printf("  \"loop_closures\": %zu,\n", mapper.odometry().loopClosures());
+  std::printf("  \"peak_map_memory_bytes\": %zu\n}\n", peak_map_bytes);
+
+  if (!options.output.empty()) {
+    const leader::MapExportSummary summary = leader::exportMap25d(mapper, options.output);
+    writeTum(estimate, (std::filesystem::path(options.output) / "leader_estimate.tum").string());
+    writeTum(truth, (std::filesystem::path(options.output) / "leader_ground_truth.tum").string());
+    std::cerr << "mlm_leader_offline: " << summary.describe() << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "mlm_leader_offline: " << e.what() << "\n";
+    return 1;
+  }
+}
