@@ -6,6 +6,7 @@
 #include "multilevel_mapping/leader/leader_mapper.hpp"
 
 #include "leader_sim.hpp"
+#include "leader_input.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -13,17 +14,6 @@ namespace {
 
 using namespace mlm;
 
-leader::SyncedCloud syncedOf(const sim::RobotFrame& frame) {
-  leader::SyncedCloud input;
-  input.cloud.stamp_s = frame.stamp_s;
-  input.cloud.points_in_lidar = frame.scan3d->points_in_lidar;
-  input.T_odom_base = frame.T_odom_base;
-  Pose3 imu = Pose3::Identity();
-  imu.linear() = frame.imu.orientation.normalized().toRotationMatrix();
-  const Vector3 rpy = rollPitchYawOf(imu);
-  input.attitude = follower::Attitude{rpy.x(), rpy.y(), std::nullopt};
-  return input;
-}
 
 // The first 60 s of the four_ramps leader (600 turns, 28,800 beams each, about 25k returns).
 const std::vector<sim::RobotFrame>& frames() {
@@ -44,7 +34,7 @@ void LeaderScanOurs(benchmark::State& state) {
   for (auto _ : state) {
     const sim::RobotFrame& frame = run[k++ % run.size()];
     const leader::LeaderScanResult result =
-        mapper.mapAtPose(syncedOf(frame), T_world_start.inverse() * frame.T_world_base);
+        mapper.mapAtPose(test::syncedCloudOf(frame), T_world_start.inverse() * frame.T_world_base);
     benchmark::DoNotOptimize(result.features.lines.size());
     points += frame.scan3d->points_in_lidar.size();
   }
@@ -57,7 +47,7 @@ void LeaderPipelineOurs(benchmark::State& state) {
   leader::LeaderMapper mapper({});
   std::size_t k = 0;
   for (auto _ : state) {
-    const leader::LeaderScanResult result = mapper.processCloud(syncedOf(run[k++ % run.size()]));
+    const leader::LeaderScanResult result = mapper.processCloud(test::syncedCloudOf(run[k++ % run.size()]));
     benchmark::DoNotOptimize(result.T_map_base);
   }
 }

@@ -4,6 +4,7 @@
 #include "multilevel_mapping/leader/leader_mapper.hpp"
 
 #include "leader_sim.hpp"
+#include "leader_input.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,18 +15,6 @@
 namespace mlm::leader {
 namespace {
 
-SyncedCloud syncedOf(const sim::RobotFrame& frame) {
-  SyncedCloud input;
-  input.cloud.stamp_s = frame.stamp_s;
-  input.cloud.points_in_lidar = frame.scan3d->points_in_lidar;
-  for (sim::SurfaceClass s : frame.scan3d->surface) input.cloud.surface.push_back(static_cast<std::uint8_t>(s));
-  input.T_odom_base = frame.T_odom_base;
-  Pose3 imu = Pose3::Identity();
-  imu.linear() = frame.imu.orientation.normalized().toRotationMatrix();
-  const Vector3 rpy = rollPitchYawOf(imu);
-  input.attitude = follower::Attitude{rpy.x(), rpy.y(), std::nullopt};
-  return input;
-}
 
 // The first 40 s of a leader on the follower's route of two_level_ramp (rooms, no ramp yet).
 const std::vector<sim::RobotFrame>& frames() {
@@ -48,7 +37,7 @@ template <class Spoil>
 double runWith(LeaderMapper& mapper, Spoil&& spoil, std::vector<LeaderScanResult>* results = nullptr) {
   double worst = 0.0;
   for (std::size_t k = 0; k < frames().size(); ++k) {
-    SyncedCloud input = syncedOf(frames()[k]);
+    SyncedCloud input = test::syncedCloudOf(frames()[k]);
     spoil(k, input);
     const LeaderScanResult result = mapper.processCloud(input);
     worst = std::max(worst, positionError(result, frames()[k]));
@@ -139,7 +128,7 @@ TEST(LeaderMapper, ThroughAnImuGapTheAttitudeComesFromTheLidarOdometry) {
 
 TEST(LeaderMapper, AStandingRobotKeepsItsPoseAndMapsNothing) {
   LeaderMapper mapper({});
-  const SyncedCloud first = syncedOf(frames()[0]);
+  const SyncedCloud first = test::syncedCloudOf(frames()[0]);
   mapper.processCloud(first);
   const std::size_t voxels = mapper.voxelMap().size();
   SyncedCloud again = first;
@@ -155,7 +144,7 @@ TEST(LeaderMapper, AStandingRobotKeepsItsPoseAndMapsNothing) {
 
 TEST(LeaderMapper, ExportsTheTwoAndAHalfDMap) {
   LeaderMapper mapper({});
-  for (std::size_t k = 0; k < 50; ++k) mapper.processCloud(syncedOf(frames()[k]));
+  for (std::size_t k = 0; k < 50; ++k) mapper.processCloud(test::syncedCloudOf(frames()[k]));
   mapper.deriveLevels();
   const std::string dir = ::testing::TempDir() + "/leader_export";
   const MapExportSummary summary = exportMap25d(mapper, dir);

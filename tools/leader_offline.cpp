@@ -18,6 +18,7 @@
 #include "multilevel_mapping/sim/simulator.hpp"
 
 #include "../tests/leader_sim.hpp"
+#include "../tests/leader_input.hpp"
 #include "sim_scan_input.hpp"
 
 #include <cmath>
@@ -66,19 +67,6 @@ Options parse(int argc, char** argv) {
   return options;
 }
 
-leader::SyncedCloud syncedCloudOf(const sim::RobotFrame& frame) {
-  leader::SyncedCloud input;
-  input.cloud.stamp_s = frame.stamp_s;
-  input.cloud.points_in_lidar = frame.scan3d->points_in_lidar;
-  input.cloud.surface.reserve(frame.scan3d->surface.size());
-  for (sim::SurfaceClass s : frame.scan3d->surface) input.cloud.surface.push_back(static_cast<std::uint8_t>(s));
-  input.T_odom_base = frame.T_odom_base;
-  Pose3 imu = Pose3::Identity();
-  imu.linear() = frame.imu.orientation.normalized().toRotationMatrix();
-  const Vector3 rpy = rollPitchYawOf(imu);
-  input.attitude = follower::Attitude{rpy.x(), rpy.y(), std::nullopt};
-  return input;
-}
 
 void printAte(const char* key, const std::optional<AteResult>& ate, bool comma = true) {
   if (!ate) return;
@@ -155,7 +143,7 @@ int run(int argc, char** argv) {
                                 rollPitchYawOf(frame.T_world_base).z());
     }
     const leader::FloorRemovalScore before = mapper.floorScore();
-    const leader::SyncedCloud input = syncedCloudOf(frame);
+    const leader::SyncedCloud input = test::syncedCloudOf(frame);
     const leader::LeaderScanResult result = mapper.processCloud(input);
     const leader::FloorRemovalScore& after = mapper.floorScore();
     if (std::abs(rollPitchYawOf(frame.T_world_base).y()) > 3.0 * M_PI / 180.0) {
