@@ -254,7 +254,8 @@ INSTANTIATE_TEST_SUITE_P(Worlds, BuiltInWorldRunTest,
                          ::testing::Values(WorldRun{"two_level_ramp.yaml", 2},
                                            WorldRun{"four_ramps.yaml", 4},
                                            WorldRun{"mezzanine.yaml", 2},
-                                           WorldRun{"long_corridor.yaml", 1}),
+                                           WorldRun{"long_corridor.yaml", 1},
+                                           WorldRun{"kidnap_rooms.yaml", 1}),
                          [](const ::testing::TestParamInfo<WorldRun>& run) {
                            return run.param.file.substr(0, run.param.file.find('.'));
                          });
@@ -348,6 +349,133 @@ TEST(SimulatorTest, ARouteDriverRefusesCommands) {
   RouteDriver driver(world.robots[0], sim.world(), sim.rayCaster());
   EXPECT_FALSE(driver.commandDriven());
   EXPECT_THROW(driver.setCommand(0.1, 0.0), std::logic_error);
+}
+
+// A 20 x 4 m floor with a 10 deg ramp along y = 2 from x = 2 onto a solid platform 1 m up at
+// x >= 7.67. The robot turns to waypoint 0 on the floor, goes back to y = 2, up the ramp to
+// waypoint 2 on the platform and turns north to waypoint 3; at 44 s, on that last leg, it is
+// lifted back to waypoint 0. No noise, so the frames show the true increments and rates.
+const std::string kKidnapWorld = R"(
+name: kidnap
+levels:
+  - {id: 0, height_m: 0.0, outline: [[0, 0], [20, 0], [20, 4], [0, 4]]}
+  - {id: 1, height_m: 1.0, outline: [[7.6713, 0], [20, 0], [20, 4], [7.6713, 4]], thickness_m: 1.0}
+ramps:
+  - {name: r, from_level: 0, to_level: 1, start: [2, 2], end: [7.6713, 2], width_m: 1.6}
+robots:
+  - {name: k, kind: follower, sensors: [imu, odometry], start: [1, 2, 0],
+     route: [[1.5, 3], [1.5, 2], [12, 2], [12, 3]],
+     odometry_noise: {alpha1: 0, alpha2: 0, alpha3: 0, alpha4: 0},
+     kidnap: {at_s: 44.0, to_waypoint: 0}}
+)";
+
+SimConfig noiselessConfig() {
+  SimConfig config;
+  config.imu = ImuNoise{0.0, 0.0, 0.0, 0.0};
+  return config;
+}
+
+TEST(SimulatorTest, PlansEachWaypointsArrival) {
+  const RobotSpec robot = parseWorld(kKidnapWorld, "kidnap.yaml").robots[0];
+  const RoutePlan plan = planRoute(robot);
+  ASSERT_EQ(plan.arrival_s.size(), 4u);
+  const double turn0_s = std::atan2(1.0, 0.5) / 0.6;
+  const double leg0_s = std::hypot(0.5, 1.0) / 0.4;
+  EXPECT_NEAR(plan.arrival_s[0], turn0_s + leg0_s, 1e-12);
+  const double turn1_s = (std::atan2(1.0, 0.5) + M_PI / 2) / 0.6;
+  EXPECT_NEAR(plan.arrival_s[1], plan.arrival_s[0] + turn1_s + 1.0 / 0.4, 1e-12);
+  EXPECT_NEAR(plan.arrival_s[2], plan.arrival_s[1] + M_PI / 2 / 0.6 + 10.5 / 0.4, 1e-12);
+  EXPECT_NEAR(plan.duration_s, plan.arrival_s[2] + M_PI / 2 / 0.6 + 1.0 / 0.4, 1e-12);
+  EXPECT_EQ(plan.arrival_s[3], plan.duration_s);
+  EXPECT_NEAR(plan.length_m, std::hypot(0.5, 1.0) + 1.0 + 10.5 + 1.0, 1e-12);
+}
+
+TEST(SimulatorTest, AKidnapJumpsTheGroundTruthButNotTheOdometryOrTheGyro) {
+  const World world = parseWorld(kKidnapWorld, "kidnap.yaml");
+  const RoutePlan plan = planRoute(world.robots[0]);
+  const double at_s = 44.0;
+  ASSERT_GT(at_s, plan.arrival_s[2]);  // on the platform, driving to waypoint 3
+  Simulator sim(world, noiselessConfig());
+  const RouteDriver& driver = sim.drivers()[0];
+  EXPECT_NEAR(driver.routeDurationS(), at_s + plan.duration_s - plan.arrival_s[0], 1e-12);
+  RobotFrame previous = sim.step()[0];
+  double previous_fraction = 0.0;
+  int kidnaps = 0;
+  for (int i = 0; i < 20000 && !sim.done(); ++i) {
+    const RobotFrame frame = sim.step()[0];
+    EXPECT_GE(frame.route_done_fraction, previous_fraction) << "t = " << frame.stamp_s;
+    EXPECT_LE(frame.route_done_fraction, 1.0);
+    previous_fraction = frame.route_done_fraction;
+    const Pose2 odometry = previous.T_odom_base.inverse() * frame.T_odom_base;
+    EXPECT_TRUE(odometry.isApprox(driver.lastIncrement(), 1e-12));
+    const bool due = frame.stamp_s >= at_s - 1e-9 && previous.stamp_s < at_s - 1e-9;
+    EXPECT_EQ(driver.kidnappedInLastStep(), due) << "t = " << frame.stamp_s;
+    if (!due) {
+      // Between steps the ground truth moves by at most one step's driving.
+      const double moved_m =
+          (frame.T_world_base.translation() - previous.T_world_base.translation()).norm();
+      EXPECT_LT(moved_m, 0.4 * sim.config().dt_s / std::cos(10.0 * M_PI / 180.0) + 1e-9);
+      previous = frame;
+      continue;
+    }
+    ++kidnaps;
+    // The ground truth is on waypoint 0 as it reached it: on the floor, facing along leg 0.
+    EXPECT_NEAR((frame.T_world_base.translation() - Vector3(1.5, 3.0, 0.0)).norm(), 0.0, 1e-9);
+    EXPECT_NEAR(rollPitchYawOf(frame.T_world_base).z(), std::atan2(1.0, 0.5), 1e-9);
+    EXPECT_EQ(frame.true_level, 0);
+    EXPECT_EQ(previous.true_level, 1);
+    ASSERT_TRUE(driver.kidnappedAtS().has_value());
+    EXPECT_NEAR(*driver.kidnappedAtS(), frame.stamp_s, 1e-9);
+    // The wheels drove 4 cm north on the platform; the lift is only in the ground truth.
+    EXPECT_NEAR(odometry.translation().x(), 0.4 * sim.config().dt_s, 1e-9);
+    EXPECT_NEAR(odometry.translation().y(), 0.0, 1e-9);
+    EXPECT_NEAR(yawOf(odometry), 0.0, 1e-9);
+    EXPECT_NEAR(frame.imu.angular_velocity_radps.norm(), 0.0, 1e-9);
+    EXPECT_FALSE(driver.lastJump().isApprox(Pose3::Identity()));
+    // From there on the rest of the route (from waypoint 0's arrival on) is driven again.
+    EXPECT_NEAR(driver.routeDurationS(), frame.stamp_s + plan.duration_s - plan.arrival_s[0],
+                1e-6);
+    previous = frame;
+  }
+  EXPECT_EQ(kidnaps, 1);
+  ASSERT_TRUE(sim.done());
+  EXPECT_TRUE(driver.done());
+  EXPECT_TRUE(driver.kidnapped());
+  EXPECT_EQ(driver.routeDoneFraction(), 1.0);
+  EXPECT_EQ(sim.routeDoneFraction(), 1.0);
+  EXPECT_EQ(previous.route_done_fraction, 1.0);
+  // It ends on waypoint 3, on the platform, having climbed the ramp twice.
+  EXPECT_NEAR((previous.T_world_base.translation() - Vector3(12.0, 3.0, 1.0)).norm(), 0.0, 1e-9);
+  EXPECT_EQ(previous.true_level, 1);
+  EXPECT_NEAR(sim.timeS(), driver.routeDurationS(), 2 * sim.config().dt_s);
+}
+
+TEST(SimulatorTest, ARouteDriverRefusesAKidnapThatCannotHappen) {
+  const World world = parseWorld(kKidnapWorld, "kidnap.yaml");
+  const Simulator sim(world, noiselessConfig());  // for its caster
+  const auto errorOf = [&](const Kidnap& kidnap) {
+    RobotSpec robot = world.robots[0];
+    robot.kidnap = kidnap;
+    try {
+      RouteDriver driver(robot, sim.world(), sim.rayCaster());
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("<no InputError thrown>");
+  };
+  EXPECT_EQ(errorOf({-1.0, 0}), "kidnap.yaml: robot k: kidnap: at_s: must be positive and finite, "
+                                "got -1");
+  EXPECT_EQ(errorOf({44.0, 4}), "kidnap.yaml: robot k: kidnap: to_waypoint: must be a waypoint "
+                                "index in [0, 3], got 4");
+  EXPECT_NE(errorOf({44.0, 3}).find("waypoint 3 (12, 3) is reached only at 45.59 s"),
+            std::string::npos);
+  EXPECT_NE(errorOf({50.0, 0}).find("at_s: 50 s is not before the planned route's end"),
+            std::string::npos);
+  RobotSpec command = world.robots[0];
+  command.command_driven = true;
+  command.route.clear();
+  command.kidnap = Kidnap{44.0, 0};
+  EXPECT_THROW(RouteDriver(command, sim.world(), sim.rayCaster()), InputError);
 }
 
 }  // namespace

@@ -431,6 +431,56 @@ robots:
               "within 0.25 m of walls[0]");
 }
 
+// kRobot's planned route: 3 m east to waypoint 0 (reached at 7.5 s), a quarter turn (2.618 s)
+// and 2.5 m north to waypoint 1: it ends at 16.37 s.
+TEST(WorldTest, ReadsAKidnapAndRejectsOneThatCannotHappen) {
+  const auto robot = [](const std::string& fields) {
+    return kLevels + kWalls + "robots:\n  - {name: f, kind: follower, start: [1, 5, 0], " +
+           fields + "}\n";
+  };
+  const std::string route = "route: [[4, 5], [4, 7.5]], ";
+  const World world = parseWorld(robot(route + "kidnap: {at_s: 12.5, to_waypoint: 0}"), kSource);
+  ASSERT_TRUE(world.robots[0].kidnap.has_value());
+  EXPECT_DOUBLE_EQ(world.robots[0].kidnap->at_s, 12.5);
+  EXPECT_EQ(world.robots[0].kidnap->to_waypoint, 0u);
+  EXPECT_FALSE(parseWorld(kLevels + kRobot, kSource).robots[0].kidnap.has_value());
+  EXPECT_FALSE(parseWorld(robot(route + "kidnap: null"), kSource).robots[0].kidnap.has_value());
+  // Reached exactly at at_s still counts.
+  EXPECT_NO_THROW(parseWorld(robot(route + "kidnap: {at_s: 7.5, to_waypoint: 0}"), kSource));
+
+  expectError(robot("route: cmd_vel, kidnap: {at_s: 12.5, to_waypoint: 0}"), "robots[0]: kidnap",
+              "only for a waypoint route, not route: cmd_vel");
+  expectError(robot(route + "kidnap: [12.5, 0]"), "robots[0]: kidnap", "expected a mapping");
+  expectError(robot(route + "kidnap: {at_s: 12.5, to_waypoint: 0, again: true}"),
+              "robots[0]: kidnap: again", "unknown key");
+  expectError(robot(route + "kidnap: {at_s: 12.5}"), "robots[0]: kidnap: to_waypoint",
+              "required key is missing");
+  expectError(robot(route + "kidnap: {to_waypoint: 0}"), "robots[0]: kidnap: at_s",
+              "required key is missing");
+  expectError(robot(route + "kidnap: {at_s: 0, to_waypoint: 0}"), "robots[0]: kidnap: at_s",
+              "must be positive and finite, got 0");
+  expectError(robot(route + "kidnap: {at_s: -3, to_waypoint: 0}"), "robots[0]: kidnap: at_s",
+              "must be positive and finite, got -3");
+  expectError(robot(route + "kidnap: {at_s: .inf, to_waypoint: 0}"), "robots[0]: kidnap: at_s",
+              "must be positive and finite, got inf");
+  expectError(robot(route + "kidnap: {at_s: 12.5, to_waypoint: 2}"),
+              "robots[0]: kidnap: to_waypoint", "must be a waypoint index in [0, 1], got 2");
+  expectError(robot(route + "kidnap: {at_s: 12.5, to_waypoint: -1}"),
+              "robots[0]: kidnap: to_waypoint", "must be a waypoint index in [0, 1], got -1");
+  expectError(robot(route + "kidnap: {at_s: 12.5, to_waypoint: 0.5}"),
+              "robots[0]: kidnap: to_waypoint", "expected an integer");
+  expectError(robot(route + "kidnap: {at_s: 5, to_waypoint: 0}"),
+              "robots[0]: kidnap: to_waypoint",
+              "waypoint 0 (4, 5) is reached only at 7.5 s on the planned route, after at_s 5 s");
+  expectError(robot(route + "kidnap: {at_s: 12.5, to_waypoint: 1}"),
+              "robots[0]: kidnap: to_waypoint",
+              "waypoint 1 (4, 7.5) is reached only at 16.37 s on the planned route, after at_s "
+              "12.5 s");
+  expectError(robot(route + "kidnap: {at_s: 16.5, to_waypoint: 1}"), "robots[0]: kidnap: at_s",
+              "16.5 s is not before the planned route's end at 16.37 s (the kidnap would never "
+              "happen)");
+}
+
 // Command-driven robots never finish a route: a world can bound its run instead.
 TEST(WorldTest, ReadsTheRunTimeLimit) {
   EXPECT_DOUBLE_EQ(parseWorld(kLevels + kRobot, kSource).max_sim_time_s, 0.0);
@@ -546,7 +596,7 @@ TEST_P(BuiltInWorldTest, GapsBetweenWallsAreAtLeastOneMetre) {
 INSTANTIATE_TEST_SUITE_P(Worlds, BuiltInWorldTest,
                          ::testing::Values("two_level_ramp.yaml", "four_ramps.yaml",
                                            "mezzanine.yaml", "long_corridor.yaml",
-                                           "explore_rooms.yaml"));
+                                           "explore_rooms.yaml", "kidnap_rooms.yaml"));
 
 TEST(WorldTest, EveryBuiltInWorldIsTestedAndHasMaterials) {
   int worlds = 0;
@@ -564,7 +614,7 @@ TEST(WorldTest, EveryBuiltInWorldIsTestedAndHasMaterials) {
   }
   // SimulatorTest drives the waypoint routes to their end; explore_rooms (route: cmd_vel) has
   // none: tests/follower_explore.test drives it.
-  EXPECT_EQ(worlds, 5) << "add the new world to BuiltInWorldTest and SimulatorTest";
+  EXPECT_EQ(worlds, 6) << "add the new world to BuiltInWorldTest and SimulatorTest";
 }
 
 }  // namespace

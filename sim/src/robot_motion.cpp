@@ -1,6 +1,7 @@
 #include "multilevel_mapping/sim/robot_motion.hpp"
 
 #include "multilevel_mapping/common/errors.hpp"
+#include "world_checks.hpp"
 
 #include <stdexcept>
 #include <string>
@@ -14,7 +15,62 @@ constexpr double kReachedM = 1e-9;
 constexpr double kProbeLiftM = 0.01;
 constexpr double kProbeRangeM = 1000.0;
 
+using detail::formatNumber;
+using detail::formatPoint;
+
 }  // namespace
+
+RoutePlan planRoute(const RobotSpec& robot) {
+  RoutePlan plan;
+  if (robot.command_driven) return plan;
+  Vector2 at = robot.start_xy;
+  double heading = robot.start_yaw_rad;
+  for (const Vector2& waypoint : robot.route) {
+    const Vector2 leg = waypoint - at;
+    if (leg.norm() > kReachedM) {
+      const double error = wrapAngle(std::atan2(leg.y(), leg.x()) - heading);
+      if (std::abs(error) > RouteDriver::kHeadingToleranceRad) {
+        plan.duration_s += std::abs(error) / robot.turn_rate_radps;
+      }
+      plan.duration_s += leg.norm() / robot.speed_mps;
+      plan.length_m += leg.norm();
+      heading += error;
+      at = waypoint;
+    }
+    plan.arrival_s.push_back(plan.duration_s);
+  }
+  return plan;
+}
+
+std::optional<KidnapProblem> kidnapProblem(const RobotSpec& robot) {
+  if (!robot.kidnap || robot.command_driven) return std::nullopt;
+  const Kidnap& kidnap = *robot.kidnap;
+  if (!(kidnap.at_s > 0.0 && std::isfinite(kidnap.at_s))) {
+    return KidnapProblem{"at_s", "must be positive and finite, got " + formatNumber(kidnap.at_s)};
+  }
+  if (kidnap.to_waypoint >= robot.route.size()) {
+    return KidnapProblem{"to_waypoint", "must be a waypoint index in [0, " +
+                                            std::to_string(robot.route.size() - 1) + "], got " +
+                                            std::to_string(kidnap.to_waypoint)};
+  }
+  const RoutePlan plan = planRoute(robot);
+  if (kidnap.at_s >= plan.duration_s) {
+    return KidnapProblem{"at_s", formatNumber(kidnap.at_s) +
+                                     " s is not before the planned route's end at " +
+                                     formatNumber(plan.duration_s) +
+                                     " s (the kidnap would never happen)"};
+  }
+  const double arrival_s = plan.arrival_s[kidnap.to_waypoint];
+  if (arrival_s > kidnap.at_s) {
+    const Vector2& waypoint = robot.route[kidnap.to_waypoint];
+    return KidnapProblem{"to_waypoint", "waypoint " + std::to_string(kidnap.to_waypoint) + " " +
+                                            formatPoint(waypoint) + " is reached only at " +
+                                            formatNumber(arrival_s) +
+                                            " s on the planned route, after at_s " +
+                                            formatNumber(kidnap.at_s) + " s"};
+  }
+  return std::nullopt;
+}
 
 RouteDriver::RouteDriver(const RobotSpec& robot, const World& world, const RayCaster& caster)
     : robot_(robot), caster_(&caster), xy_(robot.start_xy), yaw_rad_(robot.start_yaw_rad) {
@@ -29,30 +85,31 @@ RouteDriver::RouteDriver(const RobotSpec& robot, const World& world, const RayCa
   }
   z_m_ = hit->point.z();
   level_ = hit->level;
-  planRoute();
-  placeOnTerrain();
-}
-
-void RouteDriver::planRoute() {
-  Vector2 at = robot_.start_xy;
-  double heading = robot_.start_yaw_rad;
-  for (const Vector2& waypoint : robot_.route) {
-    const Vector2 leg = waypoint - at;
-    if (leg.norm() <= kReachedM) continue;
-    const double error = wrapAngle(std::atan2(leg.y(), leg.x()) - heading);
-    if (std::abs(error) > kHeadingToleranceRad) {
-      total_s_ += std::abs(error) / robot_.turn_rate_radps;
+  if (robot.kidnap) {
+    const std::string where = world.source + ": robot " + robot.name + ": kidnap: ";
+    if (robot.command_driven) {
+      throw InputError(where + "only for a waypoint route, not route: cmd_vel");
     }
-    total_s_ += leg.norm() / robot_.speed_mps;
-    length_m_ += leg.norm();
-    heading += error;
-    at = waypoint;
+    if (const auto problem = kidnapProblem(robot)) {
+      throw InputError(where + problem->key + ": " + problem->problem);
+    }
   }
+  const RoutePlan plan = planRoute(robot);
+  total_s_ = plan.duration_s;
+  length_m_ = plan.length_m;
+  if (robot.kidnap) {
+    redrive_s_ = plan.duration_s - plan.arrival_s[robot.kidnap->to_waypoint];
+    total_s_ = robot.kidnap->at_s + redrive_s_;
+  }
+  placeOnTerrain();
 }
 
 bool RouteDriver::step(double dt_s) {
   if (!(dt_s > 0.0)) throw std::invalid_argument("RouteDriver::step: dt_s must be positive");
   pieces_.clear();
+  elapsed_s_ += dt_s;
+  kidnapped_in_last_step_ = false;
+  last_jump_ = Pose3::Identity();
   const double z_before = z_m_;
   const double driven_m = commandDriven() ? driveCommand(dt_s) : driveRoute(dt_s);
   placeOnTerrain();
@@ -65,7 +122,37 @@ bool RouteDriver::step(double dt_s) {
                           ? last_increment_ * makePose2(0.0, 0.0, piece.amount)
                           : last_increment_ * makePose2(piece.amount * surface_scale, 0.0, 0.0);
   }
+  // The world checks put the kidnap's waypoint before at_s; should rounding leave it a hair
+  // short, the kidnap waits for the step that reaches it.
+  if (kidnapPending() && kidnap_arrival_ &&
+      elapsed_s_ >= robot_.kidnap->at_s - kKidnapTimeToleranceS) {
+    kidnap();
+  }
   return done();
+}
+
+void RouteDriver::reachWaypoint() {
+  if (robot_.kidnap && next_waypoint_ == robot_.kidnap->to_waypoint && !kidnap_arrival_) {
+    // z_m_ is still the step's start height, as placeOnTerrain would search from.
+    const auto hit = caster_->surfaceHit(robot_.route[next_waypoint_], z_m_, kStepUpM);
+    kidnap_arrival_ = Arrival{yaw_rad_, hit ? hit->point.z() : z_m_, hit ? hit->level : level_};
+  }
+  ++next_waypoint_;
+}
+
+void RouteDriver::kidnap() {
+  const Pose3 T_world_before = T_world_base_;
+  xy_ = robot_.route[robot_.kidnap->to_waypoint];
+  yaw_rad_ = kidnap_arrival_->yaw_rad;
+  z_m_ = kidnap_arrival_->z_m;
+  level_ = kidnap_arrival_->level;
+  next_waypoint_ = robot_.kidnap->to_waypoint + 1;
+  updatePose();
+  last_jump_ = T_world_base_ * T_world_before.inverse();
+  kidnapped_at_s_ = elapsed_s_;
+  kidnapped_in_last_step_ = true;
+  // From here the route is what was driven plus the rest from the waypoint on.
+  total_s_ = done_s_ + redrive_s_;
 }
 
 void RouteDriver::setCommand(double linear_mps, double angular_radps) {
@@ -85,11 +172,11 @@ void RouteDriver::setCommand(double linear_mps, double angular_radps) {
 double RouteDriver::driveRoute(double dt_s) {
   double budget_s = dt_s;
   double driven_m = 0.0;
-  while (budget_s > 1e-12 && !done()) {
+  while (budget_s > 1e-12 && !routeFinished()) {
     const Vector2 leg = robot_.route[next_waypoint_] - xy_;
     const double distance = leg.norm();
     if (distance <= kReachedM) {
-      ++next_waypoint_;
+      reachWaypoint();
       continue;
     }
     const double error = wrapAngle(std::atan2(leg.y(), leg.x()) - yaw_rad_);
@@ -113,7 +200,7 @@ double RouteDriver::driveRoute(double dt_s) {
     done_s_ += drive / robot_.speed_mps;
     if (drive >= distance) {
       xy_ = robot_.route[next_waypoint_];
-      ++next_waypoint_;
+      reachWaypoint();
     } else {
       xy_ += drive / distance * leg;
     }
@@ -169,6 +256,10 @@ void RouteDriver::placeOnTerrain() {
     z_m_ = centre->point.z();
     level_ = centre->level;
   }
+  updatePose();
+}
+
+void RouteDriver::updatePose() {
   const Vector2 forward(std::cos(yaw_rad_), std::sin(yaw_rad_));
   const Vector2 left(-forward.y(), forward.x());
   const auto height = [this](const Vector2& xy) {

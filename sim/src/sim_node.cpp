@@ -78,6 +78,7 @@ class SimNode {
     while (ros::ok()) {
       const std::vector<RobotFrame> frames = simulator_->step();
       const double t = simulator_->timeS();
+      logKidnaps(t);
       publishClock(t);
       for (const RobotFrame& frame : frames) publishFrame(frame);
       publishStatus(t, false);
@@ -260,6 +261,17 @@ class SimNode {
     status.route_done_fraction = simulator_->routeDoneFraction();
     status.done = done;
     status_pub_.publish(status);
+  }
+
+  // One line per robot that the last step kidnapped (a world file's `kidnap` key).
+  void logKidnaps(double t) const {
+    for (const RouteDriver& driver : simulator_->drivers()) {
+      if (!driver.kidnappedInLastStep()) continue;
+      const std::size_t waypoint = driver.spec().kidnap->to_waypoint;
+      const Vector2& xy = driver.spec().route[waypoint];
+      ROS_INFO("[sim] %s kidnapped to waypoint %zu (%.2f, %.2f) at %.1f s",
+               driver.spec().name.c_str(), waypoint, xy.x(), xy.y(), t);
+    }
   }
 
   void printProgress(double t, double wall_s) {

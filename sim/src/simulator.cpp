@@ -55,6 +55,11 @@ std::vector<RobotFrame> Simulator::step() {
       RobotState& state = states_[i];
       state.T_world_base_prev = drivers_[i].groundTruth();
       drivers_[i].step(config_.dt_s);
+      // A kidnap lifts the robot without turning its wheels or its gyro: the IMU compares the
+      // landing pose with the step's start moved by the same lift.
+      if (drivers_[i].kidnappedInLastStep()) {
+        state.T_world_base_prev = drivers_[i].lastJump() * state.T_world_base_prev;
+      }
       const Pose2 measured = sampleOdometryIncrement(
           drivers_[i].lastIncrement(), drivers_[i].spec().odometry_noise, state.odometry_rng);
       state.T_odom_base = state.T_odom_base * measured;

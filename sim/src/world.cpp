@@ -1,11 +1,13 @@
 #include "multilevel_mapping/sim/world.hpp"
 
 #include "multilevel_mapping/common/config.hpp"
+#include "multilevel_mapping/sim/robot_motion.hpp"
 #include "world_checks.hpp"
 
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace mlm::sim {
@@ -296,6 +298,21 @@ void checkDrivingKeys(const ConfigReader& reader, const RobotSpec& robot) {
   }
 }
 
+// `kidnap: {at_s, to_waypoint}`, after the route and the driving keys are checked.
+Kidnap readKidnap(ConfigReader& section, const RobotSpec& robot) {
+  Kidnap kidnap;
+  kidnap.at_s = required<double>(section, "at_s");
+  const int to_waypoint = required<int>(section, "to_waypoint");
+  section.rejectUnknownKeys();
+  if (to_waypoint < 0) {
+    section.fail("to_waypoint", "must be a waypoint index in [0, " +
+                                    std::to_string(robot.route.size() - 1) + "], got " +
+                                    std::to_string(to_waypoint));
+  }
+  kidnap.to_waypoint = static_cast<std::size_t>(to_waypoint);
+  return kidnap;
+}
+
 RobotSpec readRobot(ConfigReader& reader, const World& world) {
   RobotSpec robot;
   robot.name = required<std::string>(reader, "name");
@@ -315,6 +332,13 @@ RobotSpec readRobot(ConfigReader& reader, const World& world) {
   if (reader.has("odometry_noise")) {
     robot.odometry_noise = readOdometryNoise(reader.child("odometry_noise"));
   }
+  std::optional<ConfigReader> kidnap;
+  if (reader.has("kidnap")) {
+    kidnap = reader.child("kidnap");
+  } else {
+    std::string none;
+    reader.get("kidnap", none);  // marks `kidnap:` with a null value (no kidnap) as known
+  }
   reader.rejectUnknownKeys();
   for (std::size_t i = 0; i < world.robots.size(); ++i) {
     if (world.robots[i].name == robot.name) {
@@ -325,6 +349,14 @@ RobotSpec readRobot(ConfigReader& reader, const World& world) {
   requireLevel(reader, "start_level", robot.start_level, world);
   checkDrivingKeys(reader, robot);
   detail::checkRobotPlacement(reader, robot, world);
+  if (kidnap) {
+    if (robot.command_driven) {
+      reader.fail("kidnap", "only for a waypoint route, not route: cmd_vel");
+    }
+    if (!kidnap->isMap()) reader.fail("kidnap", "expected a mapping {at_s, to_waypoint}");
+    robot.kidnap = readKidnap(*kidnap, robot);
+    if (const auto problem = kidnapProblem(robot)) kidnap->fail(problem->key, problem->problem);
+  }
   return robot;
 }
 

@@ -5,7 +5,9 @@
 
 #include "multilevel_mapping/common/types.hpp"
 
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -92,6 +94,16 @@ struct SensorSet {
 /// {lidar3d, camera, imu, odometry}.
 SensorSet defaultSensors(RobotKind kind);
 
+/// A kidnap of a waypoint-route robot ("teleported by the sim"): at the end of the first
+/// simulation step at or after `at_s`, the robot is lifted to route waypoint `to_waypoint`,
+/// which it has already reached, with the z, yaw and level it had when it reached it; it then
+/// drives on from there (turning towards the waypoint after it), driving that part of the
+/// route again. Wheel odometry and the IMU's gyro do not see the lift; the ground truth jumps.
+struct Kidnap {
+  double at_s = 0.0;            ///< sim time [s], > 0 and before the planned route's end
+  std::size_t to_waypoint = 0;  ///< 0-based index into RobotSpec::route, reached by at_s
+};
+
 /// One robot and how it moves: along a waypoint route, or by velocity commands (`route:
 /// cmd_vel`).
 struct RobotSpec {
@@ -108,6 +120,7 @@ struct RobotSpec {
   double max_speed_mps = 0.5;          ///< command_driven: limit of |linear command| [m/s], > 0
   double max_turn_rate_radps = 1.0;    ///< command_driven: limit of |angular command| [rad/s], > 0
   OdometryNoise odometry_noise;
+  std::optional<Kidnap> kidnap;        ///< waypoint route only: lifted once to a waypoint
 };
 
 /// Procedural surface pattern for the camera.
