@@ -4,6 +4,7 @@ add_library(mlm_base_station_core
   src/grid_merger.cpp
   src/json_writer.cpp
   src/base_station.cpp
+  src/run_report.cpp
   src/robot_alignment.cpp
   src/figures.cpp
   src/scan_observation.cpp
@@ -21,6 +22,7 @@ mlm_target_options(mlm_base_station_core)
 
 mlm_add_gtest(grid_merger_test mlm_base_station_core)
 mlm_add_gtest(base_station_test mlm_base_station_core yaml-cpp)
+mlm_add_gtest(run_report_test mlm_base_station_core yaml-cpp)
 mlm_add_gtest(figures_test mlm_base_station_core ${OpenCV_LIBS})
 target_include_directories(figures_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

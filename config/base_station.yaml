@@ -1,5 +1,6 @@
 # base_station_node: private parameters (loaded into ~). Unknown keys are an error.
 robots: [follower]            # robot namespaces to listen to
+leaders: []                   # those in the paper's leader role (report.json's paper_tables)
 map_frame: map
 # output_dir: output/run      # set by the launch file
 # world: ""                   # world name for report.json; default: from /sim/status

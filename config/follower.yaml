@@ -23,6 +23,7 @@ mapper:
   bridge_ramp_ends: true      # at a ramp's ends, match against the last map (no adding to it)
   bridge_max_tilt_difference_deg: 3.0  # ... while this close to that map's tilt [deg]
   max_match_rms_m: 0.025      # a match with larger residual RMS is not used [m]
+  lost_correspondence_ratio: 0.1  # a failed match below this share of the last good one's correspondences: lost, map nothing until a match (0: off)
   filter_scans: true          # Delaunay filter (scan_filter) before matching and mapping
   scan_filter:                # Delaunay filter; lengths scale with the beam spacing max(r * dtheta, min_spacing_m)
     min_spacing_m: 0.01       # floor of the expected spacing [m]

@@ -5,6 +5,8 @@
   <arg name="robots" default="[follower]"/>
   <!-- robots the base station localizes from their 2D <robot>/scan (the leader's pseudo-scan) -->
   <arg name="localized_robots" default="[follower]"/>
+  <!-- robots in the paper's leader role (3D LiDAR), for report.json's paper_tables -->
+  <arg name="leaders" default="[]"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/run"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="config" default="$(find multilevel_mapping)/config/base_station.yaml"/>
@@ -13,6 +15,7 @@
         required="$(arg exit_when_done)">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam param="robots" subst_value="true">$(arg robots)</rosparam>
+    <rosparam param="leaders" subst_value="true">$(arg leaders)</rosparam>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="localization/level_layout_file" value="$(arg level_layout_file)"/>

@@ -39,6 +39,7 @@
   <include file="$(find multilevel_mapping)/launch/base_station.launch">
     <arg name="robots" value="$(arg robots)"/>
     <arg name="localized_robots" value="$(arg robots)"/>
+    <arg name="leaders" value="$(eval '[leader]' if arg('leader') else '[]')"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="level_layout_file" value="$(arg world_file)"/>

@@ -7,6 +7,19 @@ def fmt(value, digits=3):
     return "-" if value is None else f"{value:.{digits}f}"
 
 
+def paper_cell(tables, table, keys, robot=None):
+    """One table's figures as 'ours (paper)' joined by ' / ', or '-' when the run lacks it."""
+    ours = tables.get(table, {})
+    paper = ours.get("paper", {})
+    if robot is not None:
+        ours, paper = ours.get(robot, {}), paper.get(robot, {})
+    if not ours:
+        return "-"
+    return " / ".join("{} ({})".format(fmt(ours.get(key), 1 if key == "time_min" else 3),
+                                       fmt(paper.get(key), 2))
+                      for key in keys.split())
+
+
 def main(out_path, report_paths):
     lines = ["# Evaluation summary", "",
              "ATE RMSE [m] per robot and axis against the simulator's ground truth; "
@@ -26,6 +39,17 @@ def main(out_path, report_paths):
                     "| world | route | ATE x | ATE y | ATE z | floor removed | walls kept | "
                     "height RMSE | overwrites | OM_A | scan | odometry |",
                     "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    paper_lines = ["", "The paper's Tables 1-4 (ATE RMSE [m]; ours, then the paper's figure in "
+                   "brackets). Table 1: each robot's own estimate; Tables 2-4: the base "
+                   "station's localization of the leader, of the follower, and of both pooled. "
+                   "Time: sim minutes each robot drove (Table 4: the sum).", "",
+                   "| world | T1 leader x / y / z | T1 follower x / y / z | "
+                   "T2 leader x / y / z, min | T3 follower x / y, min | T4 both x / y, min |",
+                   "|---|---|---|---|---|---|"]
+    event_lines = ["", "Localization events: how long the base station took to find a robot "
+                   "again (within 0.25 m and 0.25 rad, held 2 s) after a global localization "
+                   "or a kidnap (the simulator's `kidnap` key).", "",
+                   "| world | robot | event | at [s] | found after [s] |", "|---|---|---|---|---|"]
     for path in report_paths:
         with open(path) as f:
             report = json.load(f)
@@ -58,12 +82,27 @@ def main(out_path, report_paths):
                 surface.get("cross_level_overwrites", "-"), fmt(min(om_a) if om_a else None),
                 fmt(times.get("leader_scan", {}).get("median"), 1),
                 fmt(times.get("leader_odometry", {}).get("median"), 1)))
+        tables = report.get("paper_tables")
+        if tables:
+            paper_lines.append("| {} | {} | {} | {} | {} | {} |".format(
+                report.get("world", "?"),
+                paper_cell(tables, "table1_scan_registration_rmse_m", "x y z", "leader"),
+                paper_cell(tables, "table1_scan_registration_rmse_m", "x y z", "follower"),
+                paper_cell(tables, "table2_leader_localization", "x y z time_min"),
+                paper_cell(tables, "table3_follower_localization", "x y time_min"),
+                paper_cell(tables, "table4_multi_robot", "x y time_min")))
+        for event in report.get("localization", {}).get("events", []):
+            event_lines.append("| {} | {} | {} | {} | {} |".format(
+                report.get("world", "?"), event["robot"], event["kind"], fmt(event["at_s"], 1),
+                "never" if event["found_after_s"] is None else fmt(event["found_after_s"], 1)))
         for level, figures in sorted(report.get("map", {}).items()):
             map_lines.append("| {} | {} | {} | {} | {} |".format(
                 report.get("world", "?"), level, figures["occupied_cells"],
                 fmt(figures["occupied_within_0_1m_of_wall"]),
                 fmt(figures["occupied_within_0_15m_of_wall"])))
-    text = "\n".join(lines + map_lines + (leader_lines if len(leader_lines) > 5 else [])) + "\n"
+    text = "\n".join(lines + map_lines + (leader_lines if len(leader_lines) > 5 else []) +
+                     (paper_lines if len(paper_lines) > 5 else []) +
+                     (event_lines if len(event_lines) > 5 else [])) + "\n"
     with open(out_path, "w") as f:
         f.write(text)
     print(text)

@@ -29,6 +29,10 @@ def main(path):
             label = f"{name} (MCL)"
             print(f"{label:<12} {mcell('x'):>10} {mcell('y'):>10} {mcell('z'):>10} "
                   f"{mcell('xyz'):>12} {localization.get('samples', '-'):>7}")
+    for event in report.get("localization", {}).get("events", []):
+        found = event["found_after_s"]
+        print(f"localization: {event['robot']} {event['kind']} at {event['at_s']:.1f} s, found "
+              + ("never" if found is None else f"after {found:.1f} s"))
     for level, figures in sorted(report.get("map", {}).items()):
         print(f"map level {level}: {figures['occupied_cells']} occupied cells, "
               f"{100 * figures['occupied_within_0_1m_of_wall']:.1f} % within 0.1 m and "

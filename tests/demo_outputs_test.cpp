@@ -30,9 +30,14 @@ struct Params {
   double min_on_wall_fraction = 0.9;
   bool check_map = true;                 ///< check the level-0 map against the world's walls
   double max_ate_xy_m = 0.0;             ///< the follower's ATE RMSE in x and in y (0: unchecked)
-  /// The base station's Monte Carlo localization of the follower: ATE RMSE in x and in y
-  /// (0: unchecked).
+  /// The base station's Monte Carlo localization of the follower (and of the leader, in runs
+  /// with one): ATE RMSE in x and in y (0: unchecked).
   double max_localization_ate_xy_m = 0.0;
+  /// report.json's localization.kidnap_recover_s and global_converge_s, the longest time the
+  /// base station took to find a kidnapped robot and a globally localized one (0: unchecked;
+  /// when checked, the run must have had such an event).
+  double max_kidnap_recover_s = 0.0;
+  double max_global_converge_s = 0.0;
   /// The leader (worlds with one): its LiDAR odometry's ATE RMSE in x, y and z, and its 2.5D
   /// map's exports (0: no leader in this run).
   double max_leader_ate_m = 0.0;
@@ -145,21 +150,49 @@ TEST_F(DemoOutputs, ReportAteMatchesTheExportedTrajectories) {
 TEST_F(DemoOutputs, LocalizationInTheMergedMapIsAccurate) {
   if (!(g_params.max_localization_ate_xy_m > 0.0)) GTEST_SKIP() << "not checked in this test";
   ASSERT_TRUE(fs::exists(out("report.json")));
-  const YAML::Node report =
-      YAML::LoadFile(out("report.json").string())["robots"]["follower"]["localization"];
-  ASSERT_TRUE(report.IsDefined()) << "report.json has no localization of the follower";
-  const mlm::Trajectory localized =
-      mlm::readTum(out("trajectories/follower_localization.tum").string());
-  const mlm::Trajectory truth = mlm::readTum(out("trajectories/follower_ground_truth.tum").string());
-  std::size_t samples = 0;
-  const auto rmse = independentAte(localized, truth, &samples);
-  ASSERT_GT(samples, 100u);
-  EXPECT_EQ(report["samples"].as<std::size_t>(), samples);
-  EXPECT_NEAR(report["ate_rmse_m"]["x"].as<double>(), rmse[0], 1e-6);
-  std::printf("[ demo ] follower localization ATE RMSE x %.3f y %.3f z %.3f m over %zu poses\n",
-              rmse[0], rmse[1], rmse[2], samples);
-  EXPECT_LE(rmse[0], g_params.max_localization_ate_xy_m) << "localization ATE RMSE in x";
-  EXPECT_LE(rmse[1], g_params.max_localization_ate_xy_m) << "localization ATE RMSE in y";
+  std::vector<std::string> robots{"follower"};
+  if (g_params.max_leader_ate_m > 0.0) robots.push_back("leader");
+  for (const std::string& robot : robots) {
+    const YAML::Node report =
+        YAML::LoadFile(out("report.json").string())["robots"][robot]["localization"];
+    ASSERT_TRUE(report.IsDefined()) << "report.json has no localization of the " << robot;
+    const mlm::Trajectory localized =
+        mlm::readTum(out("trajectories/" + robot + "_localization.tum").string());
+    const mlm::Trajectory truth =
+        mlm::readTum(out("trajectories/" + robot + "_ground_truth.tum").string());
+    std::size_t samples = 0;
+    const auto rmse = independentAte(localized, truth, &samples);
+    ASSERT_GT(samples, 100u) << robot;
+    EXPECT_EQ(report["samples"].as<std::size_t>(), samples) << robot;
+    EXPECT_NEAR(report["ate_rmse_m"]["x"].as<double>(), rmse[0], 1e-6) << robot;
+    std::printf("[ demo ] %s localization ATE RMSE x %.3f y %.3f z %.3f m over %zu poses\n",
+                robot.c_str(), rmse[0], rmse[1], rmse[2], samples);
+    EXPECT_LE(rmse[0], g_params.max_localization_ate_xy_m) << robot << " localization ATE RMSE in x";
+    EXPECT_LE(rmse[1], g_params.max_localization_ate_xy_m) << robot << " localization ATE RMSE in y";
+  }
+}
+
+TEST_F(DemoOutputs, KidnappedAndGloballyLocalizedRobotsAreFoundInTime) {
+  const std::pair<const char*, double> checks[] = {
+      {"kidnap_recover_s", g_params.max_kidnap_recover_s},
+      {"global_converge_s", g_params.max_global_converge_s}};
+  if (!(checks[0].second > 0.0) && !(checks[1].second > 0.0)) GTEST_SKIP() << "no such event here";
+  ASSERT_TRUE(fs::exists(out("report.json")));
+  const YAML::Node localization = YAML::LoadFile(out("report.json").string())["localization"];
+  ASSERT_TRUE(localization.IsDefined()) << "report.json has no localization events";
+  for (const YAML::Node& event : localization["events"]) {
+    std::printf("[ demo ] %s %s at %.1f s: found after %s s\n",
+                event["robot"].as<std::string>().c_str(), event["kind"].as<std::string>().c_str(),
+                event["at_s"].as<double>(),
+                event["found_after_s"].IsNull() ? "never"
+                                                : event["found_after_s"].as<std::string>().c_str());
+  }
+  for (const auto& [key, limit] : checks) {
+    if (!(limit > 0.0)) continue;
+    ASSERT_TRUE(localization[key].IsDefined()) << "the run had no event for " << key;
+    ASSERT_FALSE(localization[key].IsNull()) << key << ": a robot was never found";
+    EXPECT_LE(localization[key].as<double>(), limit) << key;
+  }
 }
 
 TEST_F(DemoOutputs, LeaderTrajectoryIsAccurateAndIts25dMapWasExported) {
@@ -203,6 +236,10 @@ int main(int argc, char** argv) {
   private_nh.param("max_localization_ate_xy_m", g_params.max_localization_ate_xy_m,
                    g_params.max_localization_ate_xy_m);
   private_nh.param("max_leader_ate_m", g_params.max_leader_ate_m, g_params.max_leader_ate_m);
+  private_nh.param("max_kidnap_recover_s", g_params.max_kidnap_recover_s,
+                   g_params.max_kidnap_recover_s);
+  private_nh.param("max_global_converge_s", g_params.max_global_converge_s,
+                   g_params.max_global_converge_s);
   // A report left by an earlier run would pass for this one's: start from an empty folder. The
   // base station writes nothing before the run ends, so this races with nothing.
   std::error_code ignored;

@@ -183,6 +183,35 @@ TEST(FollowerMapper, BadScansNeitherMoveTheEstimateNorCorruptTheMap) {
   EXPECT_EQ(occupied(), occupied_before);  // a blinded scanner (all +inf) clears no wall
 }
 
+TEST(FollowerMapper, ARobotCarriedOffLosesTrackAndMapsNothingUntilAScanMatchesAgain) {
+  FollowerMapper mapper(testConfig());
+  for (int i = 0; i < 5; ++i) {
+    const ScanResult result = mapper.processScan(
+        roomScan(0.1 * i, makePose2(0.02 * i, 0, 0), Attitude{}, Vector2(0.02 * i, 0), 0.0));
+    EXPECT_FALSE(result.lost) << i;
+  }
+  const std::size_t map_points = mapper.pointMaps().at(0).size();
+  const std::vector<float> cells = mapper.grids().at(0).cells();
+  // Carried to (2.5, 2.5) while the wheels stand still: every wall is 1.5 m or more from where
+  // the odometry's pose puts it.
+  double t = 0.4;
+  for (int i = 0; i < 5; ++i) {
+    const ScanResult result = mapper.processScan(
+        roomScan(t += 0.1, makePose2(0.08, 0, 0), Attitude{}, Vector2(2.5, 2.5), 0.0));
+    EXPECT_FALSE(result.matched) << i;
+    EXPECT_TRUE(result.lost) << i;
+    EXPECT_FALSE(result.inserted) << i;
+  }
+  EXPECT_EQ(mapper.pointMaps().at(0).size(), map_points);
+  EXPECT_EQ(mapper.grids().at(0).cells(), cells);
+  // Put back where the odometry says it is: it matches, and maps again.
+  const ScanResult back = mapper.processScan(
+      roomScan(t += 0.1, makePose2(0.1, 0, 0), Attitude{}, Vector2(0.1, 0), 0.0));
+  EXPECT_TRUE(back.matched);
+  EXPECT_FALSE(back.lost);
+  EXPECT_TRUE(back.inserted);
+}
+
 TEST(FollowerMapper, ConfigRejectsUnknownKeysAndBadValues) {
   FollowerMapperConfig config;
   ConfigReader unknown = ConfigReader::fromString("resolution_m: 0.1\nresoluton: 2", "f.yaml");

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -102,6 +103,64 @@ TEST(MetricsTest, SummarizeMedianAndNearestRankP99) {
   EXPECT_EQ(summarize({7.0})->p99, 7.0);
 
   EXPECT_THROW(summarize({1.0, std::nan("")}), std::invalid_argument);
+}
+
+TEST(MetricsTest, TrajectoryJumpsFindOnlyStepsLongerThanTheLimit) {
+  Trajectory truth = groundTruth(10);  // 0.5 m steps
+  for (std::size_t i = 6; i < truth.size(); ++i) truth[i].pose.translation().y() += 4.0;
+  const std::vector<double> jumps = trajectoryJumps(truth, 1.0);
+  ASSERT_EQ(jumps.size(), 1u);
+  EXPECT_DOUBLE_EQ(jumps[0], truth[6].stamp_s);
+  EXPECT_TRUE(trajectoryJumps(groundTruth(10), 1.0).empty());
+  EXPECT_THROW(trajectoryJumps(truth, 0.0), std::invalid_argument);
+}
+
+// An estimate of groundTruth(count) that is `off_m` off in y before `found_at_s` and exact after,
+// except for the poses listed in `misses`.
+Trajectory estimateFoundAt(const Trajectory& truth, double found_at_s, double off_m,
+                           const std::vector<std::size_t>& misses = {}) {
+  Trajectory estimate = truth;
+  for (std::size_t i = 0; i < estimate.size(); ++i) {
+    const bool miss = std::find(misses.begin(), misses.end(), i) != misses.end();
+    if (estimate[i].stamp_s < found_at_s - 1e-9 || miss) estimate[i].pose.translation().y() += off_m;
+  }
+  return estimate;
+}
+
+TEST(MetricsTest, TimeToFindIsTheStartOfTheFirstHeldFix) {
+  const Trajectory truth = groundTruth(100);  // 0 .. 9.9 s
+  FoundTolerance tolerance;
+  tolerance.hold_s = 2.0;
+  // Found at 3.0 s for good.
+  auto t = timeToFind(estimateFoundAt(truth, 3.0, 1.0), truth, 1.0, 1e9, tolerance);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NEAR(*t, 2.0, 1e-9);
+  // A 0.24 m offset is within the 0.25 m tolerance from the start.
+  t = timeToFind(estimateFoundAt(truth, 9.0, 0.24), truth, 1.0, 1e9, tolerance);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NEAR(*t, 0.0, 1e-9);
+  // A miss at 4.0 s breaks the hold that started at 3.0 s: the fix counts from 4.1 s.
+  t = timeToFind(estimateFoundAt(truth, 3.0, 1.0, {40}), truth, 1.0, 1e9, tolerance);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NEAR(*t, 3.1, 1e-9);
+  // The heading counts too: 0.3 rad off is not found.
+  Trajectory turned = truth;
+  for (StampedPose& pose : turned) pose.pose.linear() = makePose3(Vector3::Zero(), 0, 0, 0.3).linear();
+  EXPECT_FALSE(timeToFind(turned, truth, 0.0, 1e9, tolerance).has_value());
+}
+
+TEST(MetricsTest, TimeToFindStaysInsideItsWindow) {
+  const Trajectory truth = groundTruth(100);
+  const FoundTolerance tolerance;  // hold 2 s
+  const Trajectory estimate = estimateFoundAt(truth, 3.0, 1.0);
+  // The hold from 3.0 s would end at 5.0 s, after the window's end at 4.5 s.
+  EXPECT_FALSE(timeToFind(estimate, truth, 1.0, 4.5, tolerance).has_value());
+  // Never found at all.
+  EXPECT_FALSE(timeToFind(estimateFoundAt(truth, 99.0, 1.0), truth, 0.0, 1e9, tolerance).has_value());
+  // Found 1 s before the run ends: the run's end cuts the hold short, which counts.
+  const auto late = timeToFind(estimateFoundAt(truth, 8.9, 1.0), truth, 0.0, 1e9, tolerance);
+  ASSERT_TRUE(late.has_value());
+  EXPECT_NEAR(*late, 8.9, 1e-9);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include "multilevel_mapping/base_station/figures.hpp"
 #include "multilevel_mapping/base_station/grid_merger.hpp"
 #include "multilevel_mapping/base_station/json_writer.hpp"
+#include "multilevel_mapping/base_station/run_report.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/map_io.hpp"
 #include "multilevel_mapping/common/metrics.hpp"
@@ -73,6 +74,10 @@ void BaseStation::addGroundTruth(const std::string& robot, double stamp_s, const
 void BaseStation::addLocalization(const std::string& robot, double stamp_s,
                                   const Pose3& T_map_base) {
   robots_[robot].localization_in_map.push_back({stamp_s, T_map_base});
+}
+
+void BaseStation::addGlobalLocalization(const std::string& robot, double stamp_s) {
+  robots_[robot].global_localizations_s.push_back(stamp_s);
 }
 
 void BaseStation::addTimings(const std::string& module, const std::vector<double>& samples_ms) {
@@ -357,6 +362,18 @@ std::string BaseStation::reportJson(const RunInfo& info) {
   }
   json.endObject();
   writeMergeReport(json, mergeStatus());
+
+  std::map<std::string, RobotRunTrajectories> runs;
+  for (const auto& [name, robot] : robots_) {
+    RobotRunTrajectories& run = runs[name];
+    run.estimate = estimateInMap(robot);
+    run.ground_truth = robot.ground_truth_in_map;
+    run.localization = robot.localization_in_map;
+    run.global_localizations_s = robot.global_localizations_s;
+    run.leader = std::find(info.leaders.begin(), info.leaders.end(), name) != info.leaders.end();
+  }
+  writeLocalizationEvents(json, runs, FoundTolerance{}, config_.ate_max_dt_s);
+  writePaperTables(json, runs, config_.ate_max_dt_s);
   json.endObject();
   return json.text();
 }

@@ -328,6 +328,7 @@ class BaseStationNode {
   bool exportRun(const char* reason) {
     RunInfo info;
     info.world = config_.world;
+    info.leaders = config_.leaders;
     if (config_.seed >= 0) info.seed = static_cast<std::uint32_t>(config_.seed);
     if (!last_sim_stamp_.isZero()) info.sim_time_s = last_sim_stamp_.toSec();
     info.wall_time_s =

@@ -45,11 +45,21 @@ void JsonWriter::beginObject(const std::string& key) {
   first_in_scope_.push_back(true);
 }
 
-void JsonWriter::endObject() {
+void JsonWriter::endObject() { close('}'); }
+
+void JsonWriter::beginArray(const std::string& key) {
+  prefix(key);
+  text_ += "[";
+  first_in_scope_.push_back(true);
+}
+
+void JsonWriter::endArray() { close(']'); }
+
+void JsonWriter::close(char bracket) {
   const bool empty = first_in_scope_.back();
   first_in_scope_.pop_back();
   if (!empty) text_ += "\n" + std::string(2 * first_in_scope_.size(), ' ');
-  text_ += "}";
+  text_ += bracket;
   if (first_in_scope_.empty()) text_ += "\n";
 }
 
@@ -76,6 +86,11 @@ void JsonWriter::boolean(const std::string& key, bool value) {
 void JsonWriter::string(const std::string& key, const std::string& value) {
   prefix(key);
   text_ += quoted(value);
+}
+
+void JsonWriter::null(const std::string& key) {
+  prefix(key);
+  text_ += "null";
 }
 
 void JsonWriter::integerList(const std::string& key, const std::vector<long long>& values) {

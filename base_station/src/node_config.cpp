@@ -1,5 +1,6 @@
 #include "multilevel_mapping/base_station/node_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mlm::base_station {
@@ -22,6 +23,7 @@ void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& co
 
 void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& config) {
   reader.get("robots", config.robots);
+  reader.get("leaders", config.leaders);
   reader.get("map_frame", config.map_frame);
   reader.get("output_dir", config.output_dir);
   reader.get("world", config.world);
@@ -38,6 +40,11 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
   reader.getSection("localization", config.localization, loadLocalizationNodeConfig);
   reader.rejectUnknownKeys();
   if (config.robots.empty()) reader.fail("robots", "list at least one robot namespace");
+  for (const std::string& leader : config.leaders) {
+    if (std::find(config.robots.begin(), config.robots.end(), leader) == config.robots.end()) {
+      reader.fail("leaders", leader + " is not in robots");
+    }
+  }
   if (!(config.merge_period_s > 0.0)) reader.fail("merge_period_s", "must be positive");
   if (config.output_dir.empty()) reader.fail("output_dir", "must not be empty");
 }

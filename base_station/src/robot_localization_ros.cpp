@@ -185,6 +185,7 @@ void RobotLocalizationRos::processReady() {
                         input.scan.stamp_s, describe(result.filter.status));
     }
     if (result.global_seeded) {
+      station_.addGlobalLocalization(robot_, input.scan.stamp_s);
       ROS_INFO("[%s] global localization from %zu scan-matched hypotheses", robot_.c_str(),
                result.hypotheses);
     }

@@ -66,6 +66,52 @@ std::optional<AteResult> computeAte(const Trajectory& estimate, const Trajectory
   return result;
 }
 
+std::vector<double> trajectoryJumps(const Trajectory& ground_truth, double max_step_m) {
+  if (!(max_step_m > 0.0)) throw std::invalid_argument("trajectoryJumps: max_step_m must be positive");
+  requireSorted(ground_truth, "ground truth");
+  std::vector<double> jumps;
+  for (std::size_t i = 1; i < ground_truth.size(); ++i) {
+    const Vector3 step = ground_truth[i].pose.translation() - ground_truth[i - 1].pose.translation();
+    if (step.head<2>().norm() > max_step_m) jumps.push_back(ground_truth[i].stamp_s);
+  }
+  return jumps;
+}
+
+std::optional<double> timeToFind(const Trajectory& estimate, const Trajectory& ground_truth,
+                                 double from_s, double until_s, const FoundTolerance& tolerance,
+                                 double max_dt_s) {
+  const auto pairs = associateByTime(estimate, ground_truth, max_dt_s);
+  std::vector<std::pair<double, bool>> found;  // (stamp, within tolerance), in time order
+  for (const auto& [estimate_index, truth_index] : pairs) {
+    const double stamp_s = estimate[estimate_index].stamp_s;
+    if (stamp_s < from_s || stamp_s >= until_s) continue;
+    const Pose3& pose = estimate[estimate_index].pose;
+    const Pose3& truth = ground_truth[truth_index].pose;
+    const double dxy = (pose.translation() - truth.translation()).head<2>().norm();
+    const double dyaw = std::abs(wrapAngle(yawOf(toPose2(pose)) - yawOf(toPose2(truth))));
+    found.emplace_back(stamp_s, dxy <= tolerance.position_m && dyaw <= tolerance.yaw_rad);
+  }
+  const bool window_ends_run = estimate.empty() || estimate.back().stamp_s < until_s;
+  for (std::size_t first = 0; first < found.size(); ++first) {
+    if (!found[first].second) continue;
+    const double hold_until_s = found[first].first + tolerance.hold_s;
+    if (hold_until_s >= until_s) return std::nullopt;  // cannot hold within the window
+    bool held = true;
+    std::size_t i = first + 1;
+    for (; i < found.size() && found[i].first <= hold_until_s; ++i) {
+      if (!found[i].second) {
+        held = false;
+        break;
+      }
+    }
+    // The hold must be seen to its end, unless the run itself ended before.
+    const bool seen_to_end = i < found.size() || window_ends_run;
+    if (held && seen_to_end) return found[first].first - from_s;
+    if (!held) first = i;  // no pose before the miss can start a hold that spans it
+  }
+  return std::nullopt;
+}
+
 std::optional<SummaryStats> summarize(std::vector<double> samples) {
   if (samples.empty()) return std::nullopt;
   if (std::any_of(samples.begin(), samples.end(), [](double v) { return std::isnan(v); })) {

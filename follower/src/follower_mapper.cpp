@@ -51,6 +51,7 @@ void loadFollowerMapperConfig(ConfigReader& reader, FollowerMapperConfig& config
   reader.get("use_gyro_yaw", config.use_gyro_yaw);
   reader.get("bridge_max_tilt_difference_deg", config.bridge_max_tilt_difference_deg);
   reader.get("max_match_rms_m", config.max_match_rms_m);
+  reader.get("lost_correspondence_ratio", config.lost_correspondence_ratio);
   reader.getSection("scan_points", config.scan_points, loadScanPointsConfig);
   reader.getSection("matcher", config.matcher, loadScanMatcherConfig);
   reader.getSection("odometry_noise", config.odometry_noise, loadOdometryNoiseModel);
@@ -173,6 +174,7 @@ void FollowerMapper::mapOnLevel(const SyncedScan& input, const std::vector<std::
   last_map_is_ramp_ = false;
   last_level_ = level_;
   registerScan(input, keep, point_maps_.at(level_), true, result);
+  if (result.lost) return;
   const auto start = std::chrono::steady_clock::now();
   insertScan(input.scan, keep);
   addElapsedMs(start, result.times.grid_ms);
@@ -191,7 +193,9 @@ void FollowerMapper::registerScan(const SyncedScan& input, const std::vector<std
   all_returns.voxel_size_m = 0.0;
   const std::vector<ScanPoint> points =
       scanToPoints(input.scan, config_.T_base_lidar, input.attitude, all_returns, keep);
-  if (config_.scan_matching && map.size() >= static_cast<std::size_t>(config_.min_map_points)) {
+  const bool tried =
+      config_.scan_matching && map.size() >= static_cast<std::size_t>(config_.min_map_points);
+  if (tried) {
     const std::vector<ScanPoint> sparse =
         config_.scan_points.voxel_size_m > 0.0
             ? voxelSubsample(points, config_.scan_points.voxel_size_m) : points;
@@ -202,6 +206,8 @@ void FollowerMapper::registerScan(const SyncedScan& input, const std::vector<std
     // A match that leaves large residuals found no consistent pose: the prediction stands.
     if (result.match.ok() && result.match.rms_m <= config_.max_match_rms_m) {
       result.matched = true;
+      lost_ = false;
+      last_good_correspondences_ = result.match.correspondences;
       unmatched_covariance_.setZero();
       position_.head<2>() = result.match.T_map_base.translation();
       yaw_rad_ = yawOf(result.match.T_map_base);
@@ -211,8 +217,18 @@ void FollowerMapper::registerScan(const SyncedScan& input, const std::vector<std
   }
   // Only a pose the scan pinned down in every direction may refine the points already there.
   if (!merge) return;
+  if (collapsed(result, tried)) lost_ = true;
+  result.lost = lost_;
+  if (lost_) return;
   const bool refine = result.matched && !result.match.degenerate;
   result.points_added = mergeIntoMap(points, map, refine);
+}
+
+bool FollowerMapper::collapsed(const ScanResult& result, bool tried) const {
+  return config_.lost_correspondence_ratio > 0.0 && tried && !result.matched &&
+         last_good_correspondences_ > 0 &&
+         static_cast<double>(result.match.correspondences) <
+             config_.lost_correspondence_ratio * static_cast<double>(last_good_correspondences_);
 }
 
 std::size_t FollowerMapper::mergeIntoMap(const std::vector<ScanPoint>& points_in_base,

@@ -168,6 +168,12 @@ class FollowerNode {
                           "follows odometry", config_.robot_id.c_str(), input.scan.stamp_s,
                           input.scan.range_min_m, input.scan.range_max_m);
       }
+      if (result.lost) {
+        ROS_WARN_THROTTLE(5.0, "[%s] lost track at %.3f s: the scan matches nothing of the map "
+                          "around the odometry's pose (carried off, kidnapped?); mapping stops "
+                          "until a scan matches again, the pose follows odometry",
+                          config_.robot_id.c_str(), input.scan.stamp_s);
+      }
       if (result.new_level) {
         ROS_INFO("[%s] entered new level %d at height %.2f m", config_.robot_id.c_str(),
                  result.level, result.T_map_base.translation().z());

@@ -45,6 +45,9 @@ struct RunInfo {
   std::optional<std::uint32_t> seed;  ///< the simulator's seed, when known
   std::optional<double> sim_time_s;   ///< sim time at the end of the run
   double wall_time_s = 0.0;          ///< wall time the base station ran
+  /// Robots in the paper's leader role (3D LiDAR), for the report's paper_tables; every other
+  /// robot is a follower there.
+  std::vector<std::string> leaders;
 };
 
 class BaseStation {
@@ -66,6 +69,9 @@ class BaseStation {
   void addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base);
   /// The base station's own Monte Carlo estimate of the robot in `map`.
   void addLocalization(const std::string& robot, double stamp_s, const Pose3& T_map_base);
+  /// The robot's particles were spread over the whole map at this sim time (a global
+  /// localization); the report measures how long the localization took to find the robot.
+  void addGlobalLocalization(const std::string& robot, double stamp_s);
   void addTimings(const std::string& module, const std::vector<double>& samples_ms);
   void addBytesReceived(const std::string& robot, std::uint64_t bytes);
 
@@ -90,7 +96,8 @@ class BaseStation {
   std::vector<MergeStatus> mergeStatus() const;
 
   /// Writes into `output_dir` (created): map_level_<k>.{pgm,yaml}, trajectories/<robot>_
-  /// {estimate,localization,ground_truth}.tum, report.json and the PNG figures
+  /// {estimate,localization,ground_truth}.tum, report.json (with the sections of run_report.hpp)
+  /// and the PNG figures
   /// figures/map_level_<k>.png (merged map with every trajectory), figures/<robot>_map_level_<k>
   /// .png (the robot's own grid) and figures/error_over_time.png. Throws InputError when it
   /// cannot write.
@@ -108,6 +115,7 @@ class BaseStation {
     Trajectory estimate_in_robotmap;
     Trajectory ground_truth_in_map;
     Trajectory localization_in_map;
+    std::vector<double> global_localizations_s;
     std::uint64_t bytes_received = 0;
   };
   Trajectory estimateInMap(const Robot& robot) const;

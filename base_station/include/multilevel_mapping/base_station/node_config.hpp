@@ -29,6 +29,8 @@ struct LocalizationNodeConfig {
 
 struct BaseStationNodeConfig {
   std::vector<std::string> robots{"follower"};  ///< robot namespaces to listen to
+  /// Robots of `robots` in the paper's leader role, for the report's paper_tables.
+  std::vector<std::string> leaders;
   std::string map_frame = "map";                ///< merged map frame
   std::string output_dir = "output/run";        ///< where the run is exported
   std::string world;                  ///< world name for the report ("": from /sim/status)

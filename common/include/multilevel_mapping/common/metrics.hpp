@@ -35,6 +35,29 @@ struct AteResult {
 std::optional<AteResult> computeAte(const Trajectory& estimate, const Trajectory& ground_truth,
                                     double max_dt_s = 0.02);
 
+/// When a localization counts as having found the robot: within position_m in x-y and yaw_rad
+/// in heading of the ground truth, and staying so for hold_s of sim time.
+struct FoundTolerance {
+  double position_m = 0.25;  ///< [m] x-y distance
+  double yaw_rad = 0.25;     ///< [rad] heading difference
+  double hold_s = 2.0;       ///< [s] it must stay within both for this long
+};
+
+/// Stamps of the ground-truth poses that lie more than max_step_m in x-y from the pose before:
+/// the robot was moved by something other than its wheels (the simulator's kidnap). Throws
+/// std::invalid_argument when the stamps decrease or max_step_m is not positive.
+std::vector<double> trajectoryJumps(const Trajectory& ground_truth, double max_step_m);
+
+/// Sim time from `from_s` until the estimate found the robot: the first estimate pose at or
+/// after from_s (and before until_s) that is within `tolerance` of the ground truth associated
+/// with it (|dt| <= max_dt_s), as is every associated estimate pose of the next hold_s, which
+/// must lie before until_s (or before the end of the estimate: a run that ends within hold_s of
+/// the pose counts its last poses). nullopt when no such pose exists. Throws as
+/// `associateByTime`.
+std::optional<double> timeToFind(const Trajectory& estimate, const Trajectory& ground_truth,
+                                 double from_s, double until_s, const FoundTolerance& tolerance,
+                                 double max_dt_s = 0.02);
+
 /// Median and 99th percentile of samples, in the samples' unit.
 struct SummaryStats {
   double median = 0.0;     ///< middle value, or the mean of the two middle values

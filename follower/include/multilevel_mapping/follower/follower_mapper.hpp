@@ -53,6 +53,12 @@ struct FollowerMapperConfig {
   double bridge_max_tilt_difference_deg = 3.0;
   /// A match whose residual RMS is above this is not used: the prediction stands [m].
   double max_match_rms_m = 0.025;
+  /// Lost track: a failed match on a level whose correspondences collapse below this share of
+  /// the last good match's in one scan is no gradual walk into new space but a robot that is
+  /// not where its odometry says (carried off, kidnapped). Its scans are then neither added to
+  /// the maps nor ray-cast into the grid, so that nothing is mapped in the wrong place, until
+  /// a scan matches again (0: off).
+  double lost_correspondence_ratio = 0.1;
   bool filter_scans = true;            ///< Delaunay filter before matching and mapping
   ScanFilterConfig scan_filter;        ///< its thresholds
   ScanPointsConfig scan_points;        ///< returns -> points with normals
@@ -80,6 +86,7 @@ struct ScanResult {
   std::size_t points_added = 0;  ///< returns merged into the level's point map
   std::size_t filtered = 0;      ///< returns the scan filter removed
   bool no_returns = false;       ///< not one return in range: neither matched nor mapped
+  bool lost = false;             ///< lost track (lost_correspondence_ratio): not mapped
   struct Times {
     double filter_ms = 0.0;      ///< the Delaunay filter
     double match_ms = 0.0;       ///< extended ICP (both maps, when bridging)
@@ -122,6 +129,8 @@ class FollowerMapper {
   bool onSteadySlope(const Attitude& attitude, const Attitude& previous) const;
   void registerScan(const SyncedScan& input, const std::vector<std::uint8_t>& keep,
                     PointMap2d& map, bool merge, ScanResult& result);
+  /// Whether a match that was `tried` and failed collapsed (lost_correspondence_ratio).
+  bool collapsed(const ScanResult& result, bool tried) const;
   std::size_t mergeIntoMap(const std::vector<ScanPoint>& points_in_base, PointMap2d& map,
                            bool refine) const;
   enum class LevelStep { kTilted, kSettling, kMapping, kEnteredNewLevel };
@@ -141,6 +150,8 @@ class FollowerMapper {
   std::map<LevelId, OccupancyGrid> grids_;
   std::map<LevelId, PointMap2d> point_maps_;
   PointMap2d ramp_map_;  // of the slope the robot is on or came from last
+  bool lost_ = false;  // see lost_correspondence_ratio
+  std::size_t last_good_correspondences_ = 0;  // of the last accepted match
   bool last_map_is_ramp_ = false;  // the map matched last: ramp_map_ or that of last_level_
   Attitude ramp_attitude_;         // at the first scan of ramp_map_
   LevelId last_level_ = 0;
