@@ -17,6 +17,8 @@ PACKAGES=(
   # Python message bindings, so that rostopic echo and rosbag info read our topics
   python3-std-msgs python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs
   python3-rosgraph-msgs
+  # std_srvs for the rostest helper that calls the base station's Trigger services
+  python3-std-srvs
   # core libraries
   libeigen3-dev libyaml-cpp-dev libembree-dev libnanoflann-dev libcgal-dev libceres-dev liboctomap-dev
   nlohmann-json3-dev zlib1g-dev
