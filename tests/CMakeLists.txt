@@ -22,6 +22,12 @@ foreach(world four_ramps mezzanine long_corridor)
     DEPENDENCIES demo_outputs_test sim_node follower_node leader_node base_station_node)
 endforeach()
 
+# The follower explores explore_rooms by itself (cmd_vel), with the whole stack.
+add_rostest(demo_world.test
+  ARGS world:=explore_rooms drive:=true
+       output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_explore_rooms
+  DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
+
 # The follower is kidnapped mid-run and the base station is asked for a global localization:
 # both must find it again within 30 s.
 add_rostest(demo_kidnap_rooms.test
