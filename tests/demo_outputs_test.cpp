@@ -38,6 +38,9 @@ struct Params {
   /// when checked, the run must have had such an event).
   double max_kidnap_recover_s = 0.0;
   double max_global_converge_s = 0.0;
+  /// report.json's localization.tracking: the localization's ATE RMSE in x and y outside the
+  /// times it was finding a robot, per robot (0: unchecked).
+  double max_tracking_ate_xy_m = 0.0;
   /// The leader (worlds with one): its LiDAR odometry's ATE RMSE in x, y and z, and its 2.5D
   /// map's exports (0: no leader in this run).
   double max_leader_ate_m = 0.0;
@@ -193,6 +196,17 @@ TEST_F(DemoOutputs, KidnappedAndGloballyLocalizedRobotsAreFoundInTime) {
     ASSERT_FALSE(localization[key].IsNull()) << key << ": a robot was never found";
     EXPECT_LE(localization[key].as<double>(), limit) << key;
   }
+  if (!(g_params.max_tracking_ate_xy_m > 0.0)) return;
+  ASSERT_TRUE(localization["tracking"]["follower"].IsDefined());
+  for (const auto& entry : localization["tracking"]) {
+    const std::string robot = entry.first.as<std::string>();
+    const YAML::Node ate = entry.second["ate_rmse_m"];
+    std::printf("[ demo ] %s tracking ATE RMSE outside the events x %.3f y %.3f m over %d poses\n",
+                robot.c_str(), ate["x"].as<double>(), ate["y"].as<double>(),
+                entry.second["samples"].as<int>());
+    EXPECT_LE(ate["x"].as<double>(), g_params.max_tracking_ate_xy_m) << robot << " tracking x";
+    EXPECT_LE(ate["y"].as<double>(), g_params.max_tracking_ate_xy_m) << robot << " tracking y";
+  }
 }
 
 TEST_F(DemoOutputs, LeaderTrajectoryIsAccurateAndIts25dMapWasExported) {
@@ -240,6 +254,8 @@ int main(int argc, char** argv) {
                    g_params.max_kidnap_recover_s);
   private_nh.param("max_global_converge_s", g_params.max_global_converge_s,
                    g_params.max_global_converge_s);
+  private_nh.param("max_tracking_ate_xy_m", g_params.max_tracking_ate_xy_m,
+                   g_params.max_tracking_ate_xy_m);
   // A report left by an earlier run would pass for this one's: start from an empty folder. The
   // base station writes nothing before the run ends, so this races with nothing.
   std::error_code ignored;

@@ -64,6 +64,12 @@ TEST(RunReport, KidnapsAndGlobalLocalizationsGetTheirTimeToFind) {
   EXPECT_NEAR(localization["events"][0]["at_s"].as<double>(), 20.0, 1e-6);
   EXPECT_EQ(localization["events"][1]["kind"].as<std::string>(), "global");
   EXPECT_TRUE(localization["events"][1]["found_after_s"].IsNull());
+  // Outside 20 s .. 28 s (found after 6 s, held 2 s) the follower's localization is exact;
+  // the leader's is never found after 10 s, so only its first 10 s count.
+  const YAML::Node tracking = localization["tracking"];
+  EXPECT_NEAR(tracking["follower"]["ate_rmse_m"]["y"].as<double>(), 0.0, 1e-9);
+  EXPECT_NEAR(tracking["follower"]["samples"].as<int>(), 601 - 80, 1);
+  EXPECT_NEAR(tracking["leader"]["samples"].as<int>(), 100, 1);
 }
 
 TEST(RunReport, NoEventNoLocalizationSection) {

@@ -60,6 +60,33 @@ void writeWorst(JsonWriter& json, const std::string& key, const std::vector<Even
   }
 }
 
+// The robot's localization outside the time it was being found: from each of its events to
+// the end of the hold that found it (to its next event, or the run's end, when never found).
+Trajectory outsideEvents(const std::string& robot, const RobotRunTrajectories& run,
+                         const std::vector<Event>& events, double hold_s) {
+  std::vector<std::pair<double, double>> windows;
+  std::vector<const Event*> own;
+  for (const Event& event : events) {
+    if (event.robot == robot) own.push_back(&event);
+  }
+  for (std::size_t i = 0; i < own.size(); ++i) {
+    const double next_s =
+        i + 1 < own.size() ? own[i + 1]->at_s : std::numeric_limits<double>::infinity();
+    const double end_s = own[i]->found_after_s
+                             ? std::min(next_s, own[i]->at_s + *own[i]->found_after_s + hold_s)
+                             : next_s;
+    windows.emplace_back(own[i]->at_s, end_s);
+  }
+  Trajectory outside;
+  for (const StampedPose& pose : run.localization) {
+    const bool inside = std::any_of(windows.begin(), windows.end(), [&](const auto& window) {
+      return pose.stamp_s >= window.first && pose.stamp_s < window.second;
+    });
+    if (!inside) outside.push_back(pose);
+  }
+  return outside;
+}
+
 double spanMin(const Trajectory& trajectory) {
   return trajectory.empty() ? 0.0 : (trajectory.back().stamp_s - trajectory.front().stamp_s) / 60.0;
 }
@@ -101,6 +128,17 @@ void writeLocalizationEvents(JsonWriter& json,
     json.endObject();
   }
   json.endArray();
+  json.beginObject("tracking");
+  for (const auto& [name, run] : robots) {
+    const auto ate = computeAte(outsideEvents(name, run, events, tolerance.hold_s),
+                                run.ground_truth, max_dt_s);
+    if (!ate) continue;
+    json.beginObject(name);
+    writeAxes(json, "ate_rmse_m", {ate->x_m, ate->y_m}, {"x", "y"});
+    json.integer("samples", static_cast<long long>(ate->samples));
+    json.endObject();
+  }
+  json.endObject();
   json.endObject();
 }
 

@@ -4,8 +4,8 @@
 # end of the hall, about 10 m away, and drives the end of its route again from there. Its wheel
 # odometry and IMU do not see the carry; only the ground truth does. Tests that the base station
 # finds a kidnapped robot again (make eval reports kidnap_recover_s); the rostest also asks the
-# base station for a global localization mid-run. The follower's own map is not checked after
-# the kidnap: it keeps mapping from its odometry. Format: sim/worlds/README.md.
+# base station for a global localization mid-run. The follower's own SLAM loses track at the
+# kidnap and stops mapping (its estimate then follows odometry). Format: sim/worlds/README.md.
 name: kidnap_rooms
 
 materials:

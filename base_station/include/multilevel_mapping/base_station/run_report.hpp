@@ -33,6 +33,8 @@ constexpr double kKidnapStepM = 1.0;
 /// "kidnap"), at_s, found_after_s}`, each event's window ending at the robot's next event;
 /// `global_converge_s` and `kidnap_recover_s`, the longest found_after_s of their kind. A robot
 /// not found within its window has found_after_s null, and makes its kind's figure null too.
+/// `tracking.<robot> {ate_rmse_m {x, y}, samples}`: the localization's ATE outside the times
+/// it was finding the robot (each event to the end of the hold that found it).
 void writeLocalizationEvents(JsonWriter& json,
                              const std::map<std::string, RobotRunTrajectories>& robots,
                              const FoundTolerance& tolerance, double max_dt_s);
