@@ -43,6 +43,10 @@ mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_leader_core m
 # The pipeline on a recorded bag instead of the simulator.
 add_test(NAME replay_test COMMAND ${PROJECT_SOURCE_DIR}/tests/replay_test.sh ${CMAKE_BINARY_DIR})
 
+# The leader's pipeline on mezzanine without ROS: odometry ATE and the 2.5D map's figures.
+add_test(NAME leader_map_offline_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_map_offline_test.sh ${CMAKE_BINARY_DIR})
+
 # The base station's localizer on a simulated world without ROS: tracking, global, kidnap.
 add_test(NAME localize_offline_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/localize_offline_test.sh ${CMAKE_BINARY_DIR})

@@ -189,6 +189,20 @@ TEST(FloorRemoval, HandlesATenfoldCloudAndClassifiesLikeTheFit) {
   EXPECT_EQ(removeFloor(in_gravity, {}).ground, result.ground);  // deterministic
 }
 
+TEST(FloorRemoval, GroundUnderStructureIsAWallsFaceOrFootNotTheOpenFloor) {
+  // Ground-labelled points: one on the open floor, one with a wall 0.5 m above it, one with a
+  // point only 5 cm above it (below structure_rise_m), and one not labelled at all.
+  const Points points{{0.f, 0.f, -0.6f},  {2.f, 0.f, -0.6f}, {2.f, 0.02f, -0.1f},
+                      {4.f, 0.f, -0.6f},  {4.f, 0.f, -0.55f}, {6.f, 0.f, -0.6f},
+                      {6.f, 0.f, 0.0f}};
+  const std::vector<std::uint8_t> ground{1, 1, 0, 1, 1, 0, 0};
+  const FloorRemovalConfig config;
+  const std::vector<std::uint8_t> under = groundUnderStructure(points, ground, config);
+  EXPECT_EQ(under, (std::vector<std::uint8_t>{0, 1, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(groundUnderStructure(points, std::vector<std::uint8_t>(points.size(), 0), config),
+            std::vector<std::uint8_t>(points.size(), 0));
+}
+
 TEST(FloorRemovalConfig, LoadsKeysAndRejectsUnknownAndBadOnes) {
   ConfigReader reader =
       ConfigReader::fromString("{max_planes: 3, cell_m: 0.25, link_m: 2.0}", "test");

@@ -152,6 +152,47 @@ TEST(SurfaceMap, RampIsLinkedToTheTwoLevelsItJoins) {
   EXPECT_EQ(map.patches(*map.cellOf({15.f, 1.45f}))[0].level, 1);
 }
 
+TEST(SurfaceMap, AStripOneCellWideIsNoFloor) {
+  SurfaceMap map;
+  // A 6 x 6 m floor with a 0.1 m wide strip at its own height running 3 m out of it (points on
+  // a wall's face at the floor's height), and a wall's top at 2 m: 6 m long, 0.1 m wide.
+  Points points = surfacePoints(0, 6, 0, 6, flat(0.0));
+  const Points out = surfacePoints(6, 9, 3.0, 3.1, flat(0.0), 0.005, 2);
+  const Points wall_top = surfacePoints(0, 6, 7.0, 7.1, flat(2.0), 0.005, 3);
+  points.insert(points.end(), out.begin(), out.end());
+  points.insert(points.end(), wall_top.begin(), wall_top.end());
+  map.insert(points, poseAt(3, 3, 0));
+  map.deriveLevels();
+  ASSERT_EQ(map.levels().size(), 1u);  // the wall's top is no level
+  EXPECT_EQ(map.patches(CellIndex(30, 30))[0].level, 0);
+  EXPECT_EQ(map.patches(CellIndex(75, 30))[0].level, kNoLevel);  // the strip fell off
+  EXPECT_EQ(map.patches(CellIndex(30, 70))[0].level, kNoLevel);
+  EXPECT_EQ(map.levels()[0].cells, 60u * 60u);
+
+  SurfaceMapConfig unopened;
+  unopened.open_levels = false;
+  SurfaceMap kept(unopened);
+  kept.insert(points, poseAt(3, 3, 0));
+  kept.deriveLevels();
+  EXPECT_EQ(kept.levels().size(), 2u);
+  EXPECT_EQ(kept.patches(CellIndex(75, 30))[0].level, 0);
+}
+
+TEST(SurfaceMap, ExcludedPatchesTakeNoPartInLevels) {
+  SurfaceMap map;
+  Points points = surfacePoints(0, 6, 0, 6, flat(0.0));
+  const Points deck = surfacePoints(0, 6, 8, 14, flat(1.0), 0.01, 2);
+  points.insert(points.end(), deck.begin(), deck.end());
+  map.insert(points, poseAt(3, 3, 0));
+  map.deriveLevels();
+  EXPECT_EQ(map.levels().size(), 2u);
+  map.deriveLevels([](const SurfacePatch& patch) { return patch.height_m > 0.5f; });
+  ASSERT_EQ(map.levels().size(), 1u);
+  EXPECT_NEAR(map.levels()[0].height_m, 0.0, 0.005);
+  EXPECT_EQ(map.patches(CellIndex(30, 100))[0].level, kNoLevel);
+  EXPECT_EQ(map.patches(CellIndex(30, 100)).size(), 1u);  // still in the map
+}
+
 TEST(SurfaceMap, EmptyInputLeavesAnEmptyMap) {
   SurfaceMap map;
   const SurfaceInsertStats stats = map.insert({}, poseAt(0, 0, 0));

@@ -203,8 +203,35 @@ int run(int argc, char** argv) {
   }
   std::printf("},\n");
 
-  const leader::SurfaceMapErrors map = leader::evaluateSurfaceMap(mapper.surfaceMap(), world, *T_world_start);
-  std::printf("  \"map\": {%s},\n", map.json().c_str());
+  // The headline scores the surfaces the map claims (on a level or a ramp); `all_patches`
+  // beside it scores every patch, its noise included.
+  const leader::SurfaceMapErrors map = leader::evaluateSurfaceMap(
+      mapper.surfaceMap(), world, *T_world_start, 0.1, leader::ScoredPatches::kOnLevelOrRamp);
+  const leader::SurfaceMapErrors all = leader::evaluateSurfaceMap(
+      mapper.surfaceMap(), world, *T_world_start, 0.1, leader::ScoredPatches::kAll);
+  std::printf("  \"map\": {%s, \"all_patches\": {%s}},\n", map.json().c_str(), all.json().c_str());
+  // The levels and ramps the surface map derived, against the world's.
+  std::printf("  \"surface_levels\": [");
+  const std::vector<leader::LevelMatch> matches =
+      leader::matchLevels(mapper.surfaceMap(), world, *T_world_start);
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    const leader::LevelMatch& match = matches[i];
+    std::printf("%s{\"id\": %d, \"height_m\": %.3f, \"cells\": %zu, \"world_level\": %s, "
+                "\"error_m\": %.4f}", i ? ", " : "", match.map_level, match.map_height_m,
+                mapper.surfaceMap().findLevel(match.map_level)->cells,
+                match.world_level ? std::to_string(*match.world_level).c_str() : "null",
+                match.error_m);
+  }
+  std::printf("],\n  \"surface_ramps\": [");
+  const std::vector<leader::SurfaceRamp>& ramps = mapper.surfaceMap().ramps();
+  for (std::size_t i = 0; i < ramps.size(); ++i) {
+    const Vector3 center = *T_world_start * Vector3(ramps[i].center_xy.x(), ramps[i].center_xy.y(), 0.0);
+    std::printf("%s{\"levels\": [%d, %d], \"slope_deg\": %.2f, \"cells\": %zu, "
+                "\"center_xy\": [%.2f, %.2f]}", i ? ", " : "", ramps[i].levels[0],
+                ramps[i].levels[1], ramps[i].slope_rad * 180.0 / M_PI, ramps[i].cells,
+                center.x(), center.y());
+  }
+  std::printf("],\n");
   std::printf("  \"timings_ms\": {\n");
   printTimes("leader_preprocess", t_pre);
   printTimes("leader_floor_removal", t_floor);

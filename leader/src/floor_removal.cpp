@@ -455,4 +455,18 @@ std::vector<std::uint8_t> classify(const Points& points_in_gravity,
   return ground;
 }
 
+std::vector<std::uint8_t> groundUnderStructure(const Points& points_in_gravity,
+                                               const std::vector<std::uint8_t>& ground,
+                                               const FloorRemovalConfig& config) {
+  std::vector<std::uint8_t> under(points_in_gravity.size(), 0);
+  if (std::none_of(ground.begin(), ground.end(), [](std::uint8_t g) { return g != 0; })) {
+    return under;
+  }
+  const NeighbourGrid grid(points_in_gravity, config);
+  for (std::size_t i = 0; i < points_in_gravity.size(); ++i) {
+    under[i] = ground[i] != 0 && grid.somethingAbove(points_in_gravity[i]);
+  }
+  return under;
+}
+
 }  // namespace mlm::leader

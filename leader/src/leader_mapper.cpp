@@ -53,7 +53,28 @@ void loadLeaderMapperConfig(ConfigReader& reader, LeaderMapperConfig& config) {
   reader.getSection("voxel_map", config.voxel_map, loadVoxelMapConfig);
   reader.getSection("surface_map", config.surface_map, loadSurfaceMapConfig);
   reader.getSection("grids", config.grids, loadLevelGridsConfig);
+  reader.get("surface_headroom_m", config.surface_headroom_m);
   reader.rejectUnknownKeys();
+  if (!(config.surface_headroom_m >= 0.0)) reader.fail("surface_headroom_m", "must not be negative");
+}
+
+void LeaderMapper::deriveLevels() {
+  if (!(config_.surface_headroom_m > 0.0)) {
+    surface_map_.deriveLevels();
+    return;
+  }
+  const float voxel_m = static_cast<float>(config_.voxel_map.resolution_m);
+  const auto steps = static_cast<int>(std::floor(config_.surface_headroom_m / voxel_m));
+  surface_map_.deriveLevels([&](const SurfacePatch& patch) {
+    for (int k = 0; k < steps; ++k) {
+      const float rise = (1.5f + static_cast<float>(k)) * voxel_m;
+      if (rise > config_.surface_headroom_m) break;
+      const auto voxel = voxel_map_.voxelOf(
+          Eigen::Vector3f(patch.mean_xy.x(), patch.mean_xy.y(), patch.height_m + rise));
+      if (voxel && voxel_map_.isOccupied(*voxel)) return true;
+    }
+    return false;
+  });
 }
 
 LeaderMapper::LeaderMapper(LeaderMapperConfig config)
@@ -171,13 +192,22 @@ void LeaderMapper::mapVoxels(const SyncedCloud& input, const Points& voxels_in_l
   result.times_ms.features = msSince(features_start);
 
   // 5. The 3D voxel map takes every voxel; the surface map the ground voxels (measured: the
-  //    raw ground points gave a worse surface, 0.29 against 0.25 m RMS on two_level_ramp).
+  //    raw ground points gave a worse surface, 0.29 against 0.25 m RMS on two_level_ramp)
+  //    with nothing right above them: a ramp's plane runs on into the wall beside it, and those
+  //    wall points formed a sloped strip of "ramp" over the floor below.
   const Clock::time_point map_start = Clock::now();
   const Points voxels_in_map = transformed(voxels_in_lidar, T_map_lidar);
   voxel_map_.insert(voxels_in_map, T_map_lidar.translation().cast<float>());
+  // Voxel centroids of one wall face lie up to a voxel apart: probe a voxel wide, from half a
+  // voxel up (a 20 deg ramp rises 0.036 m over 0.1 m).
+  FloorRemovalConfig voxel_probe = config_.floor;
+  voxel_probe.structure_radius_m = config_.preprocess.voxel_m;
+  voxel_probe.structure_rise_m = 0.5 * config_.preprocess.voxel_m;
+  const std::vector<std::uint8_t> under_structure =
+      groundUnderStructure(voxels_in_gravity, floor.ground, voxel_probe);
   Points ground_in_map;
   for (std::size_t i = 0; i < voxels_in_map.size(); ++i) {
-    if (floor.ground[i]) ground_in_map.push_back(voxels_in_map[i]);
+    if (floor.ground[i] && !under_structure[i]) ground_in_map.push_back(voxels_in_map[i]);
   }
   surface_map_.insert(ground_in_map, result.T_map_base);
   result.times_ms.map = msSince(map_start);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <unordered_map>
 #include <utility>
@@ -28,7 +29,8 @@ struct Node {
 class NodeGraph {
  public:
   NodeGraph(std::unordered_map<std::uint64_t, std::vector<SurfacePatch>>& cells,
-            int min_points, double step_m)
+            int min_points, double step_m,
+            const std::function<bool(const SurfacePatch&)>& excluded = nullptr)
       : step_m_(static_cast<float>(step_m)) {
     for (auto& [key, patches] : cells) {
       const auto first = static_cast<std::uint32_t>(nodes.size());
@@ -37,6 +39,7 @@ class NodeGraph {
         patch.ramp = -1;
         patch.slope_rad = std::numeric_limits<float>::quiet_NaN();
         if (patch.points < static_cast<std::uint32_t>(min_points)) continue;
+        if (excluded && excluded(patch)) continue;
         nodes.push_back(Node{SurfaceMap::unpackCell(key), &patch, patch.height_m});
       }
       const auto count = static_cast<std::uint32_t>(nodes.size()) - first;

@@ -68,8 +68,33 @@ Region describe(const NodeGraph& graph, std::vector<std::size_t> members) {
   return region;
 }
 
+// The members of region `label` that lie in a 3 x 3 block of cells wholly in the region (a
+// morphological opening): strips one or two cells wide fall off, such as the top of a wall, or
+// points on a wall's face at the height of a floor that joined it. They keep their label, so
+// that no other region takes them, but belong to no level.
+std::vector<std::size_t> openRegion(const NodeGraph& graph, const std::vector<std::size_t>& members,
+                                    int label) {
+  std::vector<std::uint8_t> covered(graph.nodes.size(), 0);
+  std::vector<std::size_t> neighbours;
+  for (const std::size_t n : members) {
+    neighbours.clear();
+    graph.forConnected(n, 1, [&](std::size_t m, int, int) {
+      if (graph.nodes[m].region == label) neighbours.push_back(m);
+    });
+    if (neighbours.size() != 8) continue;
+    covered[n] = 1;
+    for (const std::size_t m : neighbours) covered[m] = 1;
+  }
+  std::vector<std::size_t> kept;
+  for (const std::size_t n : members) {
+    if (covered[n]) kept.push_back(n);
+  }
+  return kept;
+}
+
 // Flat regions grown from the flattest seeds first (true floor, so that a nearly flat patch on
-// a ramp's edge never sets a region's reference height); those too small to be a level dropped.
+// a ramp's edge never sets a region's reference height); those too small or too narrow to be a
+// level dropped.
 std::vector<Region> flatRegions(NodeGraph& graph, const SurfaceMapConfig& config) {
   std::vector<std::size_t> seeds;
   for (std::size_t n = 0; n < graph.nodes.size(); ++n) {
@@ -86,9 +111,11 @@ std::vector<Region> flatRegions(NodeGraph& graph, const SurfaceMapConfig& config
   for (const std::size_t seed : seeds) {
     if (graph.nodes[seed].region != -1) continue;
     const float reference = graph.nodes[seed].height_m;
-    std::vector<std::size_t> members = growRegion(graph, seed, label++, [&](const Node& node) {
+    const int region = label++;
+    std::vector<std::size_t> members = growRegion(graph, seed, region, [&](const Node& node) {
       return !node.sloped && std::abs(node.height_m - reference) <= config.level_height_tolerance_m;
     });
+    if (config.open_levels) members = openRegion(graph, members, region);
     if (members.size() >= static_cast<std::size_t>(config.min_level_cells)) {
       regions.push_back(describe(graph, std::move(members)));
     }
@@ -174,9 +201,10 @@ std::vector<SurfaceLevel> numberLevels(NodeGraph& graph, const std::vector<Regio
 
 }  // namespace
 
-void SurfaceMap::deriveLevels() {
-  // Every patch with enough points becomes a node; neighbours connect within the step.
-  NodeGraph graph(cells_, config_.min_patch_points, config_.step_m);
+void SurfaceMap::deriveLevels(const std::function<bool(const SurfacePatch&)>& excluded) {
+  // Every patch with enough points (and not excluded) becomes a node; neighbours connect within
+  // the step.
+  NodeGraph graph(cells_, config_.min_patch_points, config_.step_m, excluded);
   // Local slope from a plane over the connected neighbours: steep nodes are ramp candidates.
   fitSlopes(graph, config_);
   // Flat regions, merged by height, are the levels: 0 under the first pose, then by discovery.

@@ -64,6 +64,7 @@ void loadSurfaceMapConfig(ConfigReader& reader, SurfaceMapConfig& config) {
   reader.get("level_height_tolerance_m", config.level_height_tolerance_m);
   reader.get("level_merge_m", config.level_merge_m);
   reader.get("min_level_cells", config.min_level_cells);
+  reader.get("open_levels", config.open_levels);
   reader.get("min_ramp_cells", config.min_ramp_cells);
   reader.get("min_ramp_contacts", config.min_ramp_contacts);
   reader.rejectUnknownKeys();

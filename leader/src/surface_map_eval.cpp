@@ -113,19 +113,22 @@ std::string SurfaceMapErrors::json() const {
   add("multi_surface_cells", static_cast<double>(multi_surface_cells), "%s\"%s\": %.0f");
   add("cells", static_cast<double>(cells), "%s\"%s\": %.0f");
   add("patches", static_cast<double>(patches), "%s\"%s\": %.0f");
+  add("patches_off_levels", static_cast<double>(patches_off_levels), "%s\"%s\": %.0f");
   add("patches_scored_nearby", static_cast<double>(patches_scored_nearby), "%s\"%s\": %.0f");
   add("patches_without_truth", static_cast<double>(patches_without_truth), "%s\"%s\": %.0f");
   return text;
 }
 
 SurfaceMapErrors evaluateSurfaceMap(const SurfaceMap& map, const sim::World& world,
-                                    const Pose3& T_world_map, double overwrite_tolerance_m) {
+                                    const Pose3& T_world_map, double overwrite_tolerance_m,
+                                    ScoredPatches scored_patches) {
   const std::unique_ptr<sim::RayCaster> caster = sim::makeRayCaster(sim::buildWorldMesh(world));
-  return evaluateSurfaceMap(map, *caster, T_world_map, overwrite_tolerance_m);
+  return evaluateSurfaceMap(map, *caster, T_world_map, overwrite_tolerance_m, scored_patches);
 }
 
 SurfaceMapErrors evaluateSurfaceMap(const SurfaceMap& map, const sim::RayCaster& caster,
-                                    const Pose3& T_world_map, double overwrite_tolerance_m) {
+                                    const Pose3& T_world_map, double overwrite_tolerance_m,
+                                    ScoredPatches scored_patches) {
   const TrueSurfaces truth(caster);
   const double resolution_m = map.config().resolution_m;
   // A patch at (x, y, z) in the map is at T_world_map * (x, y, z) in the world; the map is
@@ -143,6 +146,11 @@ SurfaceMapErrors evaluateSurfaceMap(const SurfaceMap& map, const sim::RayCaster&
     const std::vector<double> at_center = truth.at(inWorld(center_xy, 0.0).head<2>());
     for (const SurfacePatch& patch : patches) {
       if (patch.points < min_points) continue;
+      if (scored_patches == ScoredPatches::kOnLevelOrRamp && patch.level == kNoLevel &&
+          patch.ramp < 0) {
+        ++errors.patches_off_levels;
+        continue;
+      }
       any = true;
       ++errors.patches;
       const Vector3 p = inWorld(patch.mean_xy.cast<double>(), patch.height_m);

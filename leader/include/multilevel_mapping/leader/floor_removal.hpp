@@ -92,4 +92,13 @@ std::vector<std::uint8_t> classify(const Points& points_in_gravity,
                                    const std::vector<GroundPlane>& planes,
                                    const FloorRemovalConfig& config);
 
+/// Per point: 1 where `ground` labels it and something rises structure_rise_m to
+/// probe_height_m right above it (within structure_radius_m in x-y), 0 elsewhere. Such a point
+/// is a wall's face that lies on a plane's extension (a ramp's plane running into the wall
+/// beside it) or a wall's foot: ground for the 2D features, but no walkable surface for the
+/// 2.5D map. `ground` must have one entry per point.
+std::vector<std::uint8_t> groundUnderStructure(const Points& points_in_gravity,
+                                               const std::vector<std::uint8_t>& ground,
+                                               const FloorRemovalConfig& config);
+
 }  // namespace mlm::leader

@@ -42,6 +42,11 @@ struct LeaderMapperConfig {
   VoxelMapConfig voxel_map;
   SurfaceMapConfig surface_map;
   LevelGridsConfig grids;
+  /// Headroom of a walkable surface: a surface patch takes part in levels and ramps only if the
+  /// voxel map holds no occupied voxel from 1.5 voxels to this above it. A wall's face that a
+  /// floor's or a ramp's plane runs into (points at the plane's height, labelled ground) has
+  /// the wall above it; a floor has open air (0: off) [m], >= 0.
+  double surface_headroom_m = 1.0;
 };
 
 /// Reads the sections motion_filter, preprocess, odometry, floor_removal, edge_features, voxel_map,
@@ -96,8 +101,9 @@ class LeaderMapper {
   const VoxelMap& voxelMap() const { return voxel_map_; }
   /// The surface map with its levels and ramps derived as of the last deriveLevels().
   const SurfaceMap& surfaceMap() const { return surface_map_; }
-  /// Derives the surface map's levels and ramps (O(patches); call it before exporting).
-  void deriveLevels() { surface_map_.deriveLevels(); }
+  /// Derives the surface map's levels and ramps (O(patches); call it before exporting), from
+  /// the patches with headroom in the voxel map (surface_headroom_m).
+  void deriveLevels();
   const FloorRemovalScore& floorScore() const { return floor_score_; }
   const LidarOdometry& odometry() const { return odometry_; }
   const LeaderMapperConfig& config() const { return config_; }

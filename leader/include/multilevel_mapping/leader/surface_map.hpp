@@ -16,6 +16,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <unordered_map>
@@ -56,6 +57,10 @@ struct SurfaceMapConfig {
   /// that walls, boxes or unseen cells split into pieces [m], > 0.
   double level_merge_m = 0.1;
   int min_level_cells = 50;  ///< smaller flat regions form no level [cells], >= 1
+  /// A level keeps only the cells of the 3 x 3 blocks that lie wholly in its flat region (a
+  /// morphological opening): a strip one or two cells wide is no floor a robot fits on, but the
+  /// top of a wall or a railing, or ground-labelled points on a wall's face at a floor's height.
+  bool open_levels = true;
   int min_ramp_cells = 20;   ///< smaller sloped regions form no ramp [cells], >= 1
   /// Ramp-to-level contacts needed to link a ramp to a level (patches of the ramp's border
   /// connected to that level's patches) [contacts], >= 1.
@@ -126,7 +131,9 @@ class SurfaceMap {
   /// Derives levels and ramps from the patches (O(patches * window^2)), replacing those of the
   /// previous call: every patch's `level`, `ramp` and `slope_rad`, `levels()` and `ramps()`.
   /// Ids follow from the data: a later call on a grown map may renumber levels other than 0.
-  void deriveLevels();
+  /// `excluded`, when given, takes patches out of levels and ramps (they stay in the map, with
+  /// no level and no ramp): the caller's knowledge that a patch is no walkable surface.
+  void deriveLevels(const std::function<bool(const SurfacePatch&)>& excluded = nullptr);
 
   /// Cell of a point; nullopt when not finite or beyond +-2^31 cells.
   std::optional<CellIndex> cellOf(const Eigen::Vector2f& xy_in_map) const;

@@ -55,6 +55,8 @@ inline constexpr double kNearEdgeRadiusM = 0.06;  ///< see SurfaceMapErrors [m]
 /// patches it scored is counted.
 struct SurfaceMapErrors {
   std::size_t patches = 0;                ///< patches scored
+  /// Patches left out by ScoredPatches::kOnLevelOrRamp (0 with kAll).
+  std::size_t patches_off_levels = 0;
   std::size_t patches_scored_nearby = 0;  ///< scored by the second rule above
   /// No true surface at any of the points of either rule: not in the RMS.
   std::size_t patches_without_truth = 0;
@@ -81,16 +83,28 @@ struct SurfaceMapErrors {
   std::string json() const;
 };
 
+/// Which patches are scored.
+enum class ScoredPatches : std::uint8_t {
+  kAll,       ///< every patch of min_patch_points points
+  /// Only those deriveLevels() placed on a level or a ramp: the walkable surfaces the map
+  /// claims. The others (specks of ground-labelled points on wall tops, regions too small or
+  /// too sloped to be a level and linking no two levels) are the map's noise, kept in it but
+  /// not claimed as floor.
+  kOnLevelOrRamp,
+};
+
 /// Scores `map` against the mesh of `caster` (the world the ground points came from).
 /// `T_world_map` places the map in the world; it must be gravity-aligned (roll and pitch
 /// below a degree), since heights are compared along the world's z.
 SurfaceMapErrors evaluateSurfaceMap(const SurfaceMap& map, const sim::RayCaster& caster,
                                     const Pose3& T_world_map = Pose3::Identity(),
-                                    double overwrite_tolerance_m = 0.1);
+                                    double overwrite_tolerance_m = 0.1,
+                                    ScoredPatches scored = ScoredPatches::kAll);
 /// As above, against a mesh of `world` built here (sim::buildWorldMesh, Embree).
 SurfaceMapErrors evaluateSurfaceMap(const SurfaceMap& map, const sim::World& world,
                                     const Pose3& T_world_map = Pose3::Identity(),
-                                    double overwrite_tolerance_m = 0.1);
+                                    double overwrite_tolerance_m = 0.1,
+                                    ScoredPatches scored = ScoredPatches::kAll);
 
 /// One level of the map matched to the world's level nearest in height.
 struct LevelMatch {
