@@ -34,6 +34,9 @@ add_rostest(demo_kidnap_rooms.test
   ARGS output_dir:=${CMAKE_BINARY_DIR}/rostest_output/demo_kidnap_rooms
   DEPENDENCIES demo_outputs_test sim_node follower_node base_station_node)
 
+# leader_node skips bad clouds with a warning naming the problem and maps on.
+add_rostest(leader_bad_input.test DEPENDENCIES leader_node)
+
 # The follower explores a world with no route by itself (cmd_vel) and maps its floor.
 add_rostest(follower_explore.test
   DEPENDENCIES sim_node follower_node ${PROJECT_NAME}_generate_messages_py)

@@ -64,5 +64,18 @@ TEST(CloudSynchronizer, OutOfOrderInputIsRefusedAndUncoveredCloudsAreDropped) {
   EXPECT_EQ(sync.droppedClouds(), 1u);
 }
 
+TEST(CloudSynchronizer, ACloudOlderThanOneAlreadyHandedOutIsRefused) {
+  CloudSynchronizer sync(0.3, 1.0);
+  sync.setImuExpected(false);
+  for (int i = 0; i <= 20; ++i) sync.addOdometry(0.1 * i, Pose2::Identity());
+  EXPECT_TRUE(sync.addCloud(cloudAt(1.0)));
+  ASSERT_EQ(sync.popReady().size(), 1u);
+  // The queue is empty now, but 0.95 s is still older than the cloud handed out.
+  EXPECT_FALSE(sync.addCloud(cloudAt(0.95)));
+  EXPECT_TRUE(sync.addCloud(cloudAt(1.05)));
+  EXPECT_EQ(sync.popReady().size(), 1u);
+  EXPECT_EQ(sync.droppedClouds(), 0u);
+}
+
 }  // namespace
 }  // namespace mlm::leader

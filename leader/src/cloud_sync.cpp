@@ -39,7 +39,10 @@ bool CloudSynchronizer::addAttitude(double stamp_s, const follower::Attitude& at
 }
 
 bool CloudSynchronizer::addCloud(Cloud cloud) {
-  if (!clouds_.empty() && cloud.stamp_s <= clouds_.back().stamp_s) return false;
+  // Against every cloud added, not only the waiting ones: a cloud older than one already
+  // handed out would find its odometry gone and vanish without a word.
+  if (newest_stamp_s_ && cloud.stamp_s <= *newest_stamp_s_) return false;
+  newest_stamp_s_ = cloud.stamp_s;
   clouds_.push_back(std::move(cloud));
   return true;
 }

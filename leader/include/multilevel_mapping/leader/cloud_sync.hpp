@@ -72,6 +72,7 @@ class CloudSynchronizer {
   std::deque<OdomSample> odometry_;
   std::deque<AttitudeSample> attitude_;
   std::deque<Cloud> clouds_;
+  std::optional<double> newest_stamp_s_;  ///< of every cloud added, processed ones included
   std::size_t dropped_ = 0;
   std::size_t without_attitude_ = 0;
 };
