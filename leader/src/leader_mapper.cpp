@@ -64,11 +64,9 @@ void LeaderMapper::deriveLevels() {
     return;
   }
   const float voxel_m = static_cast<float>(config_.voxel_map.resolution_m);
-  const auto steps = static_cast<int>(std::floor(config_.surface_headroom_m / voxel_m));
+  const auto headroom_m = static_cast<float>(config_.surface_headroom_m);
   surface_map_.deriveLevels([&](const SurfacePatch& patch) {
-    for (int k = 0; k < steps; ++k) {
-      const float rise = (1.5f + static_cast<float>(k)) * voxel_m;
-      if (rise > config_.surface_headroom_m) break;
+    for (float rise = 1.5f * voxel_m; rise <= headroom_m; rise += voxel_m) {
       const auto voxel = voxel_map_.voxelOf(
           Eigen::Vector3f(patch.mean_xy.x(), patch.mean_xy.y(), patch.height_m + rise));
       if (voxel && voxel_map_.isOccupied(*voxel)) return true;

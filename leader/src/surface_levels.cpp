@@ -71,10 +71,10 @@ Region describe(const NodeGraph& graph, std::vector<std::size_t> members) {
 // The members of region `label` that lie in a 3 x 3 block of cells wholly in the region (a
 // morphological opening): strips one or two cells wide fall off, such as the top of a wall, or
 // points on a wall's face at the height of a floor that joined it. They keep their label, so
-// that no other region takes them, but belong to no level.
+// that no other region takes them, but belong to no level. `covered` is all-zero scratch of
+// one entry per node, left all-zero.
 std::vector<std::size_t> openRegion(const NodeGraph& graph, const std::vector<std::size_t>& members,
-                                    int label) {
-  std::vector<std::uint8_t> covered(graph.nodes.size(), 0);
+                                    int label, std::vector<std::uint8_t>& covered) {
   std::vector<std::size_t> neighbours;
   for (const std::size_t n : members) {
     neighbours.clear();
@@ -88,6 +88,7 @@ std::vector<std::size_t> openRegion(const NodeGraph& graph, const std::vector<st
   std::vector<std::size_t> kept;
   for (const std::size_t n : members) {
     if (covered[n]) kept.push_back(n);
+    covered[n] = 0;  // every neighbour marked is a member: this clears them all
   }
   return kept;
 }
@@ -107,6 +108,7 @@ std::vector<Region> flatRegions(NodeGraph& graph, const SurfaceMapConfig& config
   std::stable_sort(seeds.begin(), seeds.end(),
                    [&](std::size_t a, std::size_t b) { return slopeKey(a) < slopeKey(b); });
   std::vector<Region> regions;
+  std::vector<std::uint8_t> covered(graph.nodes.size(), 0);
   int label = 0;
   for (const std::size_t seed : seeds) {
     if (graph.nodes[seed].region != -1) continue;
@@ -115,7 +117,7 @@ std::vector<Region> flatRegions(NodeGraph& graph, const SurfaceMapConfig& config
     std::vector<std::size_t> members = growRegion(graph, seed, region, [&](const Node& node) {
       return !node.sloped && std::abs(node.height_m - reference) <= config.level_height_tolerance_m;
     });
-    if (config.open_levels) members = openRegion(graph, members, region);
+    if (config.open_levels) members = openRegion(graph, members, region, covered);
     if (members.size() >= static_cast<std::size_t>(config.min_level_cells)) {
       regions.push_back(describe(graph, std::move(members)));
     }
