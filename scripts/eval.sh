@@ -23,7 +23,11 @@ for world in "${worlds[@]}"; do
     [ -f "${world_file}" ] || world_file="${MLM_ROOT}/sim/worlds/${world}.yaml"
     routes=()
     if grep -Eq '^[^#]*kind:[[:space:]]*leader' "${world_file}"; then routes+=(leader); fi
-    if ! grep -Eq '^[^#]*route:[[:space:]]*cmd_vel' "${world_file}"; then routes+=(follower); fi
+    # Not on a route driven by cmd_vel (none to follow), nor on one with a kidnap (the leader
+    # would be carried off too, and its odometry's ATE would measure the carry).
+    if ! grep -Eq '^[^#]*(route:[[:space:]]*cmd_vel|kidnap:)' "${world_file}"; then
+      routes+=(follower)
+    fi
     for route in "${routes[@]}"; do
       echo "eval: ${name}: leader pipeline offline on the ${route}'s route"
       "${MLM_BUILD_DIR}/devel/lib/multilevel_mapping/mlm_leader_offline" --world "${world_file}" \
