@@ -26,8 +26,8 @@ find_package(benchmark REQUIRED)
 
 add_message_files(DIRECTORY msg FILES EdgeFeatures.msg ImageBox.msg ImageBoxArray.msg LevelGrid.msg
                   LineFeature.msg MergeStatus.msg
-                  SimStatus.msg Timing.msg)
-generate_messages(DEPENDENCIES std_msgs nav_msgs)
+                  SimStatus.msg SurfaceRamp.msg SurfaceRamps.msg Timing.msg)
+generate_messages(DEPENDENCIES std_msgs nav_msgs geometry_msgs)
 
 catkin_package(
   CATKIN_DEPENDS message_runtime roscpp rosgraph_msgs std_msgs std_srvs nav_msgs sensor_msgs

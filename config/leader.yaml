@@ -2,6 +2,7 @@
 # robot_id: leader            # default: the node's namespace
 # map_frame: leader/map       # default: <robot_id>/map; odom_frame, base_frame likewise
 publish_period_s: 1.0         # time between LevelGrid publications [s, ROS time]
+ramps_period_s: 5.0           # time between SurfaceRamps publications (levels re-derived) [s]
 export_dir: ""                # the 2.5D map goes here at the end of a run (launch arg export_dir)
 max_cloud_points: 300000      # larger clouds are cut to this, with a warning (10x a VLP-16 turn)
 mapper: {}

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace mlm::leader {
@@ -89,6 +90,34 @@ TEST(CloudConversions, PseudoScanAndFeaturesBecomeMessages) {
   ASSERT_EQ(out.lines.size(), 1u);
   EXPECT_FLOAT_EQ(out.lines[0].end_x, 3.0f);
   EXPECT_EQ(out.lines[0].points, 10);
+}
+
+TEST(CloudConversions, SurfaceRampsCarryTheRectangleAndTheTwoFloorHeights) {
+  // Floor at 0 for x < 6, a 10 deg ramp up to 1 m, a platform beyond; y in [0, 3]; no noise.
+  const double run = 1.0 / std::tan(10.0 * M_PI / 180.0);
+  Points points;
+  for (double x = 0.015; x < 17.0; x += 0.03) {
+    for (double y = 0.015; y < 3.0; y += 0.03) {
+      points.emplace_back(x, y, std::clamp((x - 6.0) / run, 0.0, 1.0));
+    }
+  }
+  SurfaceMap map;
+  map.insert(points, makePose3(Vector3(2.0, 1.5, 0.0), 0, 0, 0));
+  EXPECT_TRUE(toSurfaceRampsMsg(map, 4.0, "leader/map", "leader").ramps.empty());  // not derived
+  map.deriveLevels();
+  const multilevel_mapping::SurfaceRamps msg = toSurfaceRampsMsg(map, 4.0, "leader/map", "leader");
+  EXPECT_EQ(msg.header.frame_id, "leader/map");
+  EXPECT_EQ(msg.robot_id, "leader");
+  ASSERT_EQ(msg.ramps.size(), 1u);
+  const multilevel_mapping::SurfaceRamp& ramp = msg.ramps[0];
+  EXPECT_EQ(ramp.lower_level, 0);
+  EXPECT_EQ(ramp.upper_level, 1);
+  EXPECT_NEAR(ramp.start.x, 6.0, 0.05);
+  EXPECT_NEAR(ramp.start.z, 0.0, 0.01);
+  EXPECT_NEAR(ramp.end.x, 6.0 + run, 0.05);
+  EXPECT_NEAR(ramp.end.z, 1.0, 0.01);
+  EXPECT_NEAR(ramp.width_m, 3.0, 0.1);
+  EXPECT_GT(ramp.cells, 0u);
 }
 
 }  // namespace

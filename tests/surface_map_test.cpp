@@ -145,6 +145,13 @@ TEST(SurfaceMap, RampIsLinkedToTheTwoLevelsItJoins) {
   EXPECT_EQ(ramp.levels[1], 1);
   EXPECT_NEAR(ramp.slope_rad * 180.0 / M_PI, 10.0, 0.5);
   EXPECT_NEAR(ramp.center_xy.x(), 6.0 + 0.5 / std::tan(10.0 * M_PI / 180.0), 0.5);
+  // The rectangle: foot at x = 6, top where the 10 deg slope reaches 1 m, 3 m wide in y.
+  ASSERT_TRUE(ramp.hasRectangle());
+  EXPECT_NEAR(ramp.start_xy.x(), 6.0, 0.05);
+  EXPECT_NEAR(ramp.end_xy.x(), 6.0 + 1.0 / std::tan(10.0 * M_PI / 180.0), 0.05);
+  EXPECT_NEAR(ramp.start_xy.y(), 1.5, 0.05);
+  EXPECT_NEAR(ramp.end_xy.y(), 1.5, 0.05);
+  EXPECT_NEAR(ramp.width_m, 3.0, 0.1);
   const SurfacePatch& middle = map.patches(*map.cellOf({8.85f, 1.45f}))[0];
   EXPECT_EQ(middle.ramp, 0);
   EXPECT_EQ(middle.level, kNoLevel);
@@ -433,6 +440,24 @@ bool sameRamp(const SurfaceMap& map, const SurfaceRamp& found, const sim::World&
   return along > 0.0 && along < 1.0 && across < spec.width_m / 2;
 }
 
+// How far a found ramp's rectangle lies from the world's: the foot edge's centre, the top
+// edge's centre [m], and the width [m] (found - world).
+struct RectangleError {
+  double foot_m = 0.0;
+  double top_m = 0.0;
+  double width_m = 0.0;
+};
+
+RectangleError rectangleError(const SurfaceRamp& found, const sim::World& world,
+                              const sim::RampSpec& spec) {
+  const bool rises = world.findLevel(spec.to_level)->height_m >
+                     world.findLevel(spec.from_level)->height_m;
+  const Vector2& foot = rises ? spec.start : spec.end;
+  const Vector2& top = rises ? spec.end : spec.start;
+  return {(found.start_xy - foot).norm(), (found.end_xy - top).norm(),
+          found.width_m - spec.width_m};
+}
+
 TEST_P(SurfaceMapOnWorld, HeightsLevelsAndRampsMatchTheWorld) {
   const WorldCase& param = GetParam();
   const auto start = std::chrono::steady_clock::now();
@@ -489,9 +514,21 @@ TEST_P(SurfaceMapOnWorld, HeightsLevelsAndRampsMatchTheWorld) {
   EXPECT_EQ(matches[0].world_level, world.robots.front().start_level);
   ASSERT_EQ(map.ramps().size(), param.ramps);
   for (const SurfaceRamp& ramp : map.ramps()) {
-    EXPECT_TRUE(std::any_of(world.ramps.begin(), world.ramps.end(), [&](const sim::RampSpec& spec) {
-      return sameRamp(map, ramp, world, spec);
-    })) << "ramp at " << ramp.center_xy.transpose();
+    const auto spec = std::find_if(world.ramps.begin(), world.ramps.end(),
+                                   [&](const sim::RampSpec& s) { return sameRamp(map, ramp, world, s); });
+    ASSERT_NE(spec, world.ramps.end()) << "ramp at " << ramp.center_xy.transpose();
+    // The rectangle the localizer changes level through: within two cells of the world's.
+    ASSERT_TRUE(ramp.hasRectangle()) << "ramp at " << ramp.center_xy.transpose();
+    const RectangleError error = rectangleError(ramp, world, *spec);
+    std::printf("  ramp rectangle: foot (%.2f, %.2f) %.3f m off, top (%.2f, %.2f) %.3f m off, "
+                "width %.2f m (%+.3f m)\n", ramp.start_xy.x(), ramp.start_xy.y(), error.foot_m,
+                ramp.end_xy.x(), ramp.end_xy.y(), error.top_m, ramp.width_m, error.width_m);
+    EXPECT_LE(error.foot_m, 0.2);
+    EXPECT_LE(error.top_m, 0.2);
+    // The ramp's side faces, seen from the floor, put points at ramp heights into the cells
+    // beside it: up to one cell (0.1 m) too wide on each side.
+    EXPECT_GE(error.width_m, -0.1);
+    EXPECT_LE(error.width_m, 0.25);
   }
 }
 

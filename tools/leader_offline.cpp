@@ -1,11 +1,14 @@
 // mlm_leader_offline: the leader's whole pipeline on a simulated world, without ROS, measured
 // against the simulator's ground truth.
 //   mlm_leader_offline --world <name or file> [--route leader|follower] [--config leader.yaml]
-//                      [--output DIR]
+//                      [--output DIR] [--ramps-period S]
 // --route follower: a leader drives the follower's route (up and down the ramps). Prints one
 // JSON object: trajectory ATE per axis (LiDAR odometry, and wheel+IMU dead reckoning beside
 // it), floor removal shares on the raw points, OM_A's occupied cells near the world's walls,
 // the 2.5D map's surface height error and cross-level overwrites, stage times and map memory.
+// --ramps-period S: the levels and ramps are derived every S s of sim time, as leader_node's
+// ramps_period_s, and `ramps_found` says per world ramp when the leader first drove onto it
+// and when the map first held a ramp with a rectangle there (null: never).
 // --output writes the 2.5D map exports and the TUM trajectories there. Exit 1 on bad input.
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/metrics.hpp"
@@ -36,6 +39,7 @@ struct Options {
   test::LeaderRoute route = test::LeaderRoute::kLeader;
   std::string config = MLM_SOURCE_DIR "/config/leader.yaml";
   std::string output;
+  double ramps_period_s = 0.0;  ///< 0: levels derived once, at the end
 };
 
 Options parse(int argc, char** argv) {
@@ -56,13 +60,16 @@ Options parse(int argc, char** argv) {
       options.config = value();
     } else if (arg == "--output") {
       options.output = value();
+    } else if (arg == "--ramps-period") {
+      options.ramps_period_s = std::stod(value());
+      if (!(options.ramps_period_s > 0.0)) throw InputError("--ramps-period: must be positive");
     } else {
       throw InputError(arg + ": unknown option");
     }
   }
   if (options.world.empty()) {
     throw InputError("usage: mlm_leader_offline --world <name or file> [--route leader|follower] "
-                     "[--config leader.yaml] [--output DIR]");
+                     "[--config leader.yaml] [--output DIR] [--ramps-period S]");
   }
   return options;
 }
@@ -93,6 +100,21 @@ double occupiedNearWalls(const OccupancyGrid& grid, const sim::SegmentDistance& 
   }
   return occupied ? static_cast<double>(near) / static_cast<double>(occupied) : 0.0;
 }
+
+// Whether a point lies on a world ramp's rectangle.
+bool onRamp(const sim::RampSpec& ramp, const Vector2& xy) {
+  const Vector2 axis = ramp.end - ramp.start;
+  const double along = (xy - ramp.start).dot(axis) / axis.squaredNorm();
+  const double across = std::abs((xy - ramp.start).dot(Vector2(-axis.y(), axis.x()))) / axis.norm();
+  return along >= 0.0 && along <= 1.0 && across <= 0.5 * ramp.width_m;
+}
+
+// Per world ramp: when the leader first drove onto it, and when the map first had a ramp with a
+// rectangle whose centre lies on it [s of sim time].
+struct RampDiscovery {
+  std::optional<double> entered_s;
+  std::optional<double> found_s;
+};
 
 // Wheel odometry with the IMU's roll and pitch, integrated in 3D: the baseline that the LiDAR
 // odometry has to beat. The wheels count distance along the surface: on a slope of pitch p,
@@ -134,6 +156,8 @@ int run(int argc, char** argv) {
   std::vector<double> t_pre, t_odo, t_floor, t_feat, t_map, t_scan, t_grid;
   std::size_t ramp_ground = 0, ramp_removed = 0, ramp_other = 0, ramp_kept = 0;
   std::size_t peak_map_bytes = 0;
+  std::vector<RampDiscovery> discovery(world.ramps.size());
+  std::optional<double> last_derive_s;
   while (!simulator.done()) {
     const sim::RobotFrame frame = simulator.step().front();
     // The map frame is the start pose as the leader knows it: level (the odometry starts at
@@ -165,6 +189,26 @@ int run(int argc, char** argv) {
     t_grid.push_back(result.times_ms.grid);
     peak_map_bytes = std::max(peak_map_bytes, mapper.voxelMap().memoryBytes() +
                                                   mapper.surfaceMap().memoryBytes());
+    for (std::size_t r = 0; r < world.ramps.size(); ++r) {
+      if (!discovery[r].entered_s && onRamp(world.ramps[r], frame.T_world_base.translation().head<2>())) {
+        discovery[r].entered_s = frame.stamp_s;
+      }
+    }
+    if (options.ramps_period_s > 0.0 &&
+        (!last_derive_s || frame.stamp_s - *last_derive_s >= options.ramps_period_s)) {
+      last_derive_s = frame.stamp_s;
+      mapper.deriveLevels();
+      for (const leader::SurfaceRamp& ramp : mapper.surfaceMap().ramps()) {
+        if (!ramp.hasRectangle()) continue;
+        const Vector3 center = *T_world_start * Vector3(0.5 * (ramp.start_xy.x() + ramp.end_xy.x()),
+                                                        0.5 * (ramp.start_xy.y() + ramp.end_xy.y()), 0.0);
+        for (std::size_t r = 0; r < world.ramps.size(); ++r) {
+          if (!discovery[r].found_s && onRamp(world.ramps[r], center.head<2>())) {
+            discovery[r].found_s = frame.stamp_s;
+          }
+        }
+      }
+    }
   }
   mapper.deriveLevels();
 
@@ -226,12 +270,28 @@ int run(int argc, char** argv) {
   const std::vector<leader::SurfaceRamp>& ramps = mapper.surfaceMap().ramps();
   for (std::size_t i = 0; i < ramps.size(); ++i) {
     const Vector3 center = *T_world_start * Vector3(ramps[i].center_xy.x(), ramps[i].center_xy.y(), 0.0);
+    // The rectangle a localizer changes level through, in the world frame.
+    const Vector3 foot = *T_world_start * Vector3(ramps[i].start_xy.x(), ramps[i].start_xy.y(), 0.0);
+    const Vector3 top = *T_world_start * Vector3(ramps[i].end_xy.x(), ramps[i].end_xy.y(), 0.0);
     std::printf("%s{\"levels\": [%d, %d], \"slope_deg\": %.2f, \"cells\": %zu, "
-                "\"center_xy\": [%.2f, %.2f]}", i ? ", " : "", ramps[i].levels[0],
+                "\"center_xy\": [%.2f, %.2f], \"foot_xy\": [%.2f, %.2f], \"top_xy\": [%.2f, %.2f], "
+                "\"width_m\": %.2f}", i ? ", " : "", ramps[i].levels[0],
                 ramps[i].levels[1], ramps[i].slope_rad * 180.0 / M_PI, ramps[i].cells,
-                center.x(), center.y());
+                center.x(), center.y(), foot.x(), foot.y(), top.x(), top.y(), ramps[i].width_m);
   }
   std::printf("],\n");
+  if (options.ramps_period_s > 0.0) {
+    auto orNull = [](const std::optional<double>& t) {
+      return t ? std::to_string(*t) : std::string("null");
+    };
+    std::printf("  \"ramps_found\": {\"period_s\": %.2f, \"ramps\": [", options.ramps_period_s);
+    for (std::size_t r = 0; r < world.ramps.size(); ++r) {
+      std::printf("%s{\"name\": \"%s\", \"entered_s\": %s, \"found_s\": %s}", r ? ", " : "",
+                  world.ramps[r].name.c_str(), orNull(discovery[r].entered_s).c_str(),
+                  orNull(discovery[r].found_s).c_str());
+    }
+    std::printf("]},\n");
+  }
   std::printf("  \"timings_ms\": {\n");
   printTimes("leader_preprocess", t_pre);
   printTimes("leader_floor_removal", t_floor);

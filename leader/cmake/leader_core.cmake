@@ -26,7 +26,7 @@ mlm_target_options(mlm_leader_core)
 # mlm_leader_ros: sensor_msgs <-> the core; leader_node: the thin shell.
 add_library(mlm_leader_ros ros/src/cloud_conversions.cpp)
 target_include_directories(mlm_leader_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ros/include)
-target_link_libraries(mlm_leader_ros PUBLIC mlm_leader_features mlm_ros_common)
+target_link_libraries(mlm_leader_ros PUBLIC mlm_leader_features mlm_leader_map mlm_ros_common)
 add_dependencies(mlm_leader_ros ${PROJECT_NAME}_generate_messages_cpp)
 mlm_target_options(mlm_leader_ros)
 

@@ -1,7 +1,8 @@
 // leader_node: the leader's pipeline core on ROS topics. Subscribes to its 3D LiDAR clouds,
 // wheel odometry and IMU; publishes its pose, tf <robot>/map -> <robot>/odom, the edge features
-// F_L:A and their pseudo-scan, one LevelGrid (OM_A) per level, its processing times and a
-// frame_done acknowledgement per cloud for the simulator's lockstep. At the end of a simulated
+// F_L:A and their pseudo-scan, one LevelGrid (OM_A) per level, the ramps of its 2.5D map (where
+// the base station lets a robot change level), its processing times and a frame_done
+// acknowledgement per cloud for the simulator's lockstep. At the end of a simulated
 // run (and on shutdown) it writes the 2.5D map to export_dir.
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/leader/cloud_conversions.hpp"
@@ -12,6 +13,7 @@
 #include <multilevel_mapping/EdgeFeatures.h>
 #include <multilevel_mapping/LevelGrid.h>
 #include <multilevel_mapping/SimStatus.h>
+#include <multilevel_mapping/SurfaceRamps.h>
 #include <multilevel_mapping/Timing.h>
 
 #include <geometry_msgs/PoseStamped.h>
@@ -26,6 +28,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <algorithm>
+#include <chrono>
 #include <optional>
 
 namespace mlm::leader {
@@ -38,6 +41,7 @@ constexpr char kPose[] = "pose";
 constexpr char kScan[] = "scan";  // the pseudo-scan: what the base station localizes with
 constexpr char kEdgeFeatures[] = "edge_features";
 constexpr char kLevelGrid[] = "level_grid";
+constexpr char kSurfaceRamps[] = "surface_ramps";
 constexpr char kTiming[] = "timing";
 constexpr char kFrameDone[] = "frame_done";
 }  // namespace topics
@@ -53,6 +57,7 @@ class LeaderNode {
     scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>(topics::kScan, 100);
     features_pub_ = nh_.advertise<multilevel_mapping::EdgeFeatures>(topics::kEdgeFeatures, 10);
     grid_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kLevelGrid, 10, true);
+    ramps_pub_ = nh_.advertise<multilevel_mapping::SurfaceRamps>(topics::kSurfaceRamps, 1, true);
     timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
     done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     // Deep queues: a mapper would rather lag than lose turns.
@@ -161,6 +166,7 @@ class LeaderNode {
                  result.level.level, result.T_map_base.translation().z());
       }
       if ((stamp - last_grid_publish_).toSec() >= config_.publish_period_s) publishGrids();
+      if ((stamp - last_ramps_publish_).toSec() >= config_.ramps_period_s) publishRamps();
       finishIfDue();
       acknowledge(stamp);
     }
@@ -236,6 +242,25 @@ class LeaderNode {
     publishTiming("leader_odometry", odometry_timings_ms_);
   }
 
+  /// The levels and ramps of the whole 2.5D map, derived anew, and the ramps that have a
+  /// rectangle.
+  void publishRamps() {
+    last_ramps_publish_ = last_stamp_;
+    const auto start = std::chrono::steady_clock::now();
+    mapper_->deriveLevels();
+    const multilevel_mapping::SurfaceRamps msg = toSurfaceRampsMsg(
+        mapper_->surfaceMap(), last_stamp_.toSec(), config_.map_frame, config_.robot_id);
+    levels_timings_ms_.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    publishTiming("leader_levels", levels_timings_ms_);
+    if (msg.ramps.size() != published_ramps_) {
+      ROS_INFO("[%s] 2.5D map: %zu levels, %zu ramps with a rectangle", config_.robot_id.c_str(),
+               mapper_->surfaceMap().levels().size(), msg.ramps.size());
+      published_ramps_ = msg.ramps.size();
+    }
+    ramps_pub_.publish(msg);
+  }
+
   void publishTiming(const char* module, std::vector<double>& samples_ms) {
     if (samples_ms.empty()) return;
     multilevel_mapping::Timing timing;
@@ -252,6 +277,7 @@ class LeaderNode {
     if (!final_stamp_ || finished_ || !mapper_ || last_stamp_ < *final_stamp_) return;
     finished_ = true;
     publishGrids();
+    publishRamps();
     exportMap();
   }
 
@@ -280,13 +306,16 @@ class LeaderNode {
   bool exported_ = false;
   ros::Time last_stamp_;
   ros::Time last_grid_publish_;
+  ros::Time last_ramps_publish_;
+  std::size_t published_ramps_ = 0;
+  std::vector<double> levels_timings_ms_;
   std::vector<double> scan_timings_ms_;
   std::vector<double> odometry_timings_ms_;
   std::size_t reported_dropped_ = 0;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
-  ros::Publisher pose_pub_, scan_pub_, features_pub_, grid_pub_, timing_pub_, done_pub_;
+  ros::Publisher pose_pub_, scan_pub_, features_pub_, grid_pub_, ramps_pub_, timing_pub_, done_pub_;
   ros::Subscriber points_sub_, odom_sub_, imu_sub_, status_sub_;
 };
 

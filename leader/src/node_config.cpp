@@ -14,11 +14,13 @@ void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot
   reader.get("odom_frame", config.odom_frame);
   reader.get("base_frame", config.base_frame);
   reader.get("publish_period_s", config.publish_period_s);
+  reader.get("ramps_period_s", config.ramps_period_s);
   reader.get("export_dir", config.export_dir);
   reader.get("max_cloud_points", config.max_cloud_points);
   reader.getSection("mapper", config.mapper, loadLeaderMapperConfig);
   reader.rejectUnknownKeys();
   if (!(config.publish_period_s > 0.0)) reader.fail("publish_period_s", "must be positive");
+  if (!(config.ramps_period_s > 0.0)) reader.fail("ramps_period_s", "must be positive");
   if (config.max_cloud_points < 1) reader.fail("max_cloud_points", "must be at least 1");
   config.mapper.preprocess.max_points = config.max_cloud_points;
 }

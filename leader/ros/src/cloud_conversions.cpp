@@ -106,4 +106,32 @@ multilevel_mapping::EdgeFeatures toEdgeFeaturesMsg(const EdgeFeatures& features,
   return msg;
 }
 
+multilevel_mapping::SurfaceRamps toSurfaceRampsMsg(const SurfaceMap& map, double stamp_s,
+                                                   const std::string& frame_id,
+                                                   const std::string& robot_id) {
+  multilevel_mapping::SurfaceRamps msg;
+  msg.header.stamp = ros::Time(stamp_s);
+  msg.header.frame_id = frame_id;
+  msg.robot_id = robot_id;
+  for (const SurfaceRamp& ramp : map.ramps()) {
+    const SurfaceLevel* lower = map.findLevel(ramp.levels[0]);
+    const SurfaceLevel* upper = map.findLevel(ramp.levels[1]);
+    if (!ramp.hasRectangle() || lower == nullptr || upper == nullptr) continue;
+    multilevel_mapping::SurfaceRamp out;
+    out.lower_level = lower->id;
+    out.upper_level = upper->id;
+    out.start.x = ramp.start_xy.x();
+    out.start.y = ramp.start_xy.y();
+    out.start.z = lower->height_m;
+    out.end.x = ramp.end_xy.x();
+    out.end.y = ramp.end_xy.y();
+    out.end.z = upper->height_m;
+    out.width_m = ramp.width_m;
+    out.slope_rad = ramp.slope_rad;
+    out.cells = static_cast<std::uint32_t>(ramp.cells);
+    msg.ramps.push_back(out);
+  }
+  return msg;
+}
+
 }  // namespace mlm::leader

@@ -15,6 +15,9 @@ struct LeaderNodeConfig {
   std::string odom_frame;  ///< default <robot_id>/odom
   std::string base_frame;  ///< default <robot_id>/base_link
   double publish_period_s = 1.0;  ///< between LevelGrid publications [s, ROS time]
+  /// Between SurfaceRamps publications [s, ROS time]; each derives the levels and ramps of the
+  /// whole 2.5D map (LeaderMapper::deriveLevels).
+  double ramps_period_s = 5.0;
   /// Where the 2.5D map goes at the end of a simulated run or on shutdown (map_25d.bt,
   /// map_25d.ply, map_25d.pcd, elevation_level_<k>.png); empty: nowhere.
   std::string export_dir;

@@ -101,11 +101,26 @@ struct SurfaceLevel {
 };
 
 /// A ramp: a connected region of sloped patches, linked to the two levels its border touches.
+///
+/// Its rectangle, for a localizer that lets robots change level only on ramps: a plane fitted to
+/// the patches between the two levels' heights (not to the blurred ends, whose fitted slope
+/// reaches onto the floors) gives the uphill axis; the foot and top edges lie where that plane
+/// meets the lower and the upper level's height; the width is the extent across the axis of the
+/// cells in the middle half of the rise.
 struct SurfaceRamp {
   std::array<LevelId, 2> levels{kNoLevel, kNoLevel};  ///< lower level first
   std::size_t cells = 0;          ///< patches on it
   double slope_rad = 0.0;         ///< median slope of its patches [rad]
   Eigen::Vector2d center_xy{0, 0};  ///< mean x, y of its patches [m]
+  Eigen::Vector2d start_xy{0, 0};   ///< centre of the foot edge, on levels[0] [m]
+  Eigen::Vector2d end_xy{0, 0};     ///< centre of the top edge, on levels[1] [m]
+  /// Across the axis [m]; 0 when no rectangle could be fitted (too few patches between the two
+  /// heights, or a plane flatter than 1 deg): such a ramp links its levels in the map but gives
+  /// a localizer no way between them.
+  double width_m = 0.0;
+
+  bool hasRectangle() const { return width_m > 0.0; }
+  double length_m() const { return (end_xy - start_xy).norm(); }  ///< foot to top [m]
 };
 
 /// What one `insert` did.

@@ -1,11 +1,14 @@
 // sensor_msgs <-> the leader core: PointCloud2 to a Cloud, the pseudo-scan to a LaserScan, the
-// edge features to their message. Free functions, tested without roscore.
+// edge features and the 2.5D map's ramps to their messages. Free functions, tested without
+// roscore.
 #pragma once
 
 #include "multilevel_mapping/leader/cloud_sync.hpp"
 #include "multilevel_mapping/leader/edge_features.hpp"
+#include "multilevel_mapping/leader/surface_map.hpp"
 
 #include <multilevel_mapping/EdgeFeatures.h>
+#include <multilevel_mapping/SurfaceRamps.h>
 #include <sensor_msgs/LaserScan.h>
 #include <sensor_msgs/PointCloud2.h>
 
@@ -29,5 +32,11 @@ sensor_msgs::LaserScan toLaserScanMsg(const follower::Scan& scan, const std::str
 /// The line features of one scan, in `frame_id` (the gravity frame at the LiDAR).
 multilevel_mapping::EdgeFeatures toEdgeFeaturesMsg(const EdgeFeatures& features, double stamp_s,
                                                    const std::string& frame_id);
+
+/// The ramps of the map's last deriveLevels() that have a rectangle, in `frame_id` (the map
+/// frame), each with its two levels' ids and floor heights.
+multilevel_mapping::SurfaceRamps toSurfaceRampsMsg(const SurfaceMap& map, double stamp_s,
+                                                   const std::string& frame_id,
+                                                   const std::string& robot_id);
 
 }  // namespace mlm::leader
