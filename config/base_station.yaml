@@ -28,6 +28,7 @@ localization:                 # Monte Carlo localization of the robots in the me
   enabled: true
   robots: [follower]          # robots localized from their 2D <robot>/scan
   # level_layout_file: ""     # world file with levels and ramps; set by the launch file
+  # ramps_robot: ""           # or: robot whose 2.5D map's ramps bound level changes (the demo: leader)
   max_range_m: 30.0           # scan returns farther than this are not used [m]
   max_tilt_deg: 1.0           # tilted more than this (on a ramp): odometry only [deg]
   publish_tf: false           # tf map -> <robot>/odom (our robots publish <robot>/map -> odom)

@@ -1,6 +1,7 @@
 <!-- The base station: merges the robots' per-level grids, localizes the robots in them and
-     exports the run. level_layout_file: a world file whose levels and ramps tell the localizer
-     where a robot can change level ("" : none). -->
+     exports the run. Where a robot can change level, one of: ramps_robot, a robot whose 2.5D
+     map's ramps (/<robot>/surface_ramps) tell the localizer; level_layout_file, a world file
+     whose levels and ramps do; neither: nowhere. -->
 <launch>
   <arg name="robots" default="[follower]"/>
   <!-- robots the base station localizes from their 2D <robot>/scan (the leader's pseudo-scan) -->
@@ -11,6 +12,7 @@
   <arg name="exit_when_done" default="false"/>
   <arg name="config" default="$(find multilevel_mapping)/config/base_station.yaml"/>
   <arg name="level_layout_file" default=""/>
+  <arg name="ramps_robot" default=""/>
   <node pkg="multilevel_mapping" type="base_station_node" name="base_station" output="screen"
         required="$(arg exit_when_done)">
     <rosparam command="load" file="$(arg config)"/>
@@ -19,6 +21,7 @@
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="localization/level_layout_file" value="$(arg level_layout_file)"/>
+    <param name="localization/ramps_robot" value="$(arg ramps_robot)"/>
     <rosparam param="localization/robots" subst_value="true">$(arg localized_robots)</rosparam>
   </node>
 </launch>

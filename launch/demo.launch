@@ -17,6 +17,10 @@
        station localizes it from its pseudo-scan, its 2.5D map goes to output_dir -->
   <arg name="leader" default="false"/>
   <arg name="robots" value="$(eval '[follower, leader]' if arg('leader') else '[follower]')"/>
+  <!-- Where the localization lets robots change level: with a leader, the ramps of its 2.5D
+       map; without one (or levels_from_world:=true, to compare), the world file's layout -->
+  <arg name="levels_from_world" default="false"/>
+  <arg name="levels_from_leader" value="$(eval arg('leader') and not arg('levels_from_world'))"/>
   <arg name="lockstep" default="$(eval not arg('rviz'))"/>
   <arg name="realtime_factor" default="$(eval 1.0 if arg('rviz') else 0.0)"/>
 
@@ -42,7 +46,8 @@
     <arg name="leaders" value="$(eval '[leader]' if arg('leader') else '[]')"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
-    <arg name="level_layout_file" value="$(arg world_file)"/>
+    <arg name="level_layout_file" value="$(eval '' if arg('levels_from_leader') else arg('world_file'))"/>
+    <arg name="ramps_robot" value="$(eval 'leader' if arg('levels_from_leader') else '')"/>
   </include>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find multilevel_mapping)/launch/demo.rviz"/>

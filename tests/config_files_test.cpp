@@ -63,5 +63,29 @@ TEST(ConfigFiles, AMisspelledParameterIsNamed) {
             "follower params: mapper: resolution: unknown key");
 }
 
+TEST(ConfigFiles, TheLevelSourceIsOneRobotInRobotsOrAFile) {
+  auto load = [](const std::string& yaml) {
+    ConfigReader reader = ConfigReader::fromString(yaml, "base_station params");
+    base_station::BaseStationNodeConfig config;
+    base_station::loadBaseStationNodeConfig(reader, config);
+    return config;
+  };
+  EXPECT_EQ(load("robots: [follower, leader]\nlocalization: {ramps_robot: leader}\n")
+                .localization.ramps_robot, "leader");
+  EXPECT_EQ(test::inputErrorOf([&] {
+              load("robots: [follower]\nlocalization: {ramps_robot: leader}\n");
+            }),
+            "base_station params: localization: ramps_robot: leader is not in robots");
+  EXPECT_NE(test::inputErrorOf([&] {
+              load("robots: [follower, leader]\n"
+                   "localization: {ramps_robot: leader, level_layout_file: w.yaml}\n");
+            }).find("localization: ramps_robot: set either it or level_layout_file"),
+            std::string::npos);
+  ConfigReader leader = ConfigReader::fromString("ramps_period_s: 0\n", "leader params");
+  leader::LeaderNodeConfig leader_config;
+  EXPECT_EQ(test::inputErrorOf([&] { leader::loadLeaderNodeConfig(leader, "leader", leader_config); }),
+            "leader params: ramps_period_s: must be positive");
+}
+
 }  // namespace
 }  // namespace mlm

@@ -13,9 +13,11 @@
 #include <ros/ros.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <numeric>
 #include <thread>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -226,7 +228,17 @@ TEST_F(DemoOutputs, LeaderTrajectoryIsAccurateAndIts25dMapWasExported) {
   for (int i = 0; i < 3; ++i) {
     EXPECT_LE(rmse[i], g_params.max_leader_ate_m) << "leader ATE RMSE in " << axes[i];
   }
-  for (const char* file : {"map_25d.bt", "map_25d.ply", "map_25d.pcd", "elevation_level_0.png"}) {
+  // The leader exports its map when the simulation is done, as the base station exports the
+  // run: its files may come a moment after report.json.
+  const std::vector<const char*> files{"map_25d.bt", "map_25d.ply", "map_25d.pcd",
+                                       "elevation_level_0.png"};
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(60.0);
+  while (!std::all_of(files.begin(), files.end(), [&](const char* f) { return fs::exists(out(f)); }) &&
+         ros::WallTime::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the last one being written
+  for (const char* file : files) {
     ASSERT_TRUE(fs::exists(out(file))) << file;
     EXPECT_GT(fs::file_size(out(file)), 1000u) << file;
   }

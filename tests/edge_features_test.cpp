@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -137,11 +138,18 @@ TEST(EdgeFeatures, ConfigLoaderRejectsAnEmptyBandAndUnknownKeys) {
   EXPECT_THROW(loadEdgeFeatureConfig(unknown, config), InputError);
 }
 
-// On the simulated leader, with the simulator's own surface class as the floor mask: the
-// pseudo-scan's returns lie on the world's walls, and so do the occupied cells of OM_A.
+// On the simulated leader's turns on the ground floor (before it drives up ground_to_a and
+// after it came down ground_to_b), with the simulator's own surface class as the floor mask:
+// the pseudo-scan's returns lie on the world's walls, and so do the occupied cells of OM_A.
 TEST(EdgeFeatures, SimulatedLeaderPseudoScanAndGridLieOnTheWalls) {
-  const std::vector<sim::RobotFrame> frames =
+  std::vector<sim::RobotFrame> frames =
       test::leaderFrames("four_ramps", test::LeaderRoute::kLeader, 10);
+  frames.erase(std::remove_if(frames.begin(), frames.end(),
+                              [](const sim::RobotFrame& frame) {
+                                return std::abs(frame.T_world_base.translation().z()) > 0.01;
+                              }),
+               frames.end());
+  ASSERT_GT(frames.size(), 50u);
   const sim::World world = test::leaderWorld("four_ramps", test::LeaderRoute::kLeader);
   const auto mesh = sim::buildWorldMesh(world);
   const sim::SegmentDistance cut(sim::sliceMesh(mesh, 0.3));

@@ -91,5 +91,84 @@ TEST(LevelAwareness, LeavingARampThroughItsSideIsImpossible) {
             UpdateStatus::kAllImpossible);
 }
 
+// The layout from a robot's 2.5D map: no outlines, ramps given in the robot's map frame and set
+// while the filter runs.
+TEST(LevelAwareness, MappedRampsLetParticlesChangeLevelEvenWhenLate) {
+  const TwoLevels world;
+  // The mapping robot's frame: 2 m east and 1 m north of `map`, turned by 90 deg.
+  const Pose3 T_map_robotmap = makePose3(Vector3(2.0, 1.0, 0.0), 0.0, 0.0, M_PI / 2);
+  const std::vector<MappedRamp> mapped{{T_map_robotmap.inverse() * Vector3(6, 3, 0.0),
+                                        T_map_robotmap.inverse() * Vector3(10, 3, 1.0), 1.6}};
+  std::vector<std::string> problems;
+  const LevelLayout layout = layoutFromMappedRamps(
+      mapped, T_map_robotmap, [](double z) { return z > 0.5 ? 1 : 0; }, &problems);
+  ASSERT_EQ(layout.ramps.size(), 1u);
+  EXPECT_TRUE(problems.empty());
+
+  // When the layout comes: before the robot reaches the ramp, after it has left the ramp's top
+  // (replayed along the estimate's path, or not), or never.
+  enum class When { kBefore, kAfterReplayed, kAfterNoReplay, kNever };
+  for (const When when : {When::kBefore, When::kAfterReplayed, When::kAfterNoReplay, When::kNever}) {
+    MonteCarloLocalizerConfig config = testConfig();
+    config.random_injection = false;  // injection would find level 1 without any ramp
+    if (when == When::kAfterNoReplay) config.layout_replay_m = 0.0;
+    MonteCarloLocalizer filter(config);
+    filter.setLevelMap(0, rasterise(world.level0, 0, 0, 10, 6), 0.0);
+    filter.setLevelMap(1, rasterise(world.level1, 6, 0, 16, 6), 1.0);
+    const std::vector<Pose2> truth = route({{3, 3}, {14, 3}}, 0.0);
+    filter.setInitialPose(truth[0], Eigen::Vector3d(0.01, 0.01, 0.003).asDiagonal(), 0);
+    NoisyOdometry odometry(2);
+    std::mt19937_64 rng(9);
+    const double set_at_x = when == When::kBefore ? 5.0 : 12.0;
+    bool set = false;
+    std::optional<LevelId> moved;
+    drive(filter, truth, odometry, rng, [&](std::size_t) { return world.all; },
+          [&](std::size_t i, const LocalizationEstimate&) {
+            if (when != When::kNever && !set && truth[i].translation().x() > set_at_x) {
+              moved = filter.setLayout(layout);
+              set = true;
+            }
+          });
+    const bool up = when == When::kBefore || when == When::kAfterReplayed;
+    const int name = static_cast<int>(when);
+    // Without the ramp no particle ever leaves level 0: the filter cannot follow the robot up.
+    EXPECT_EQ(filter.estimate()->level, up ? 1 : 0) << "case " << name;
+    EXPECT_EQ(moved.has_value(), when == When::kAfterReplayed) << "case " << name;
+    if (up) {
+      EXPECT_LT(positionError(*filter.estimate(), truth.back()), 0.1) << "case " << name;
+    }
+  }
+}
+
+TEST(LevelLayoutFromMappedRamps, MovesRampsIntoTheMapAndDropsBadOnes) {
+  const Pose3 T_map_robotmap = makePose3(Vector3(1.0, 0.0, 0.5), 0.0, 0.0, M_PI);
+  // Heights in `map`: 0.5 and 1.5 (robot frame 0 and 1), named 10 and 11.
+  auto level_at = [](double z) { return z < 1.0 ? 10 : 11; };
+  const std::vector<MappedRamp> mapped{
+      {Vector3(0, 0, 0), Vector3(4, 0, 1), 1.6},
+      {Vector3(0, 0, 0), Vector3(4, 0, 0.1), 1.6},                         // one level
+      {Vector3(0, 0, 0), Vector3(4, 0, 1), 0.0},                           // no width
+      {Vector3(2, 2, 0), Vector3(2, 2, 1), 1.0},                           // no length
+      {Vector3(0, 0, 0), Vector3(std::nan(""), 0, 1), 1.0}};               // not finite
+  std::vector<std::string> problems;
+  const LevelLayout layout = layoutFromMappedRamps(mapped, T_map_robotmap, level_at, &problems);
+  ASSERT_EQ(layout.ramps.size(), 1u);
+  EXPECT_EQ(layout.ramps[0].from_level, 10);
+  EXPECT_EQ(layout.ramps[0].to_level, 11);
+  EXPECT_NEAR(layout.ramps[0].start.x(), 1.0, 1e-12);
+  EXPECT_NEAR(layout.ramps[0].end.x(), -3.0, 1e-12);
+  EXPECT_NEAR(layout.ramps[0].end.y(), 0.0, 1e-12);
+  ASSERT_EQ(layout.levels.size(), 2u);
+  EXPECT_NEAR(layout.find(11)->height_m, 1.5, 1e-12);
+  EXPECT_TRUE(layout.find(11)->outline.empty());
+  EXPECT_TRUE(withinOutline(layout, 11, Vector2(100, 100)));  // no outline: no bound
+  ASSERT_EQ(problems.size(), 4u);
+  EXPECT_NE(problems[0].find("ramp 1: "), std::string::npos);
+  EXPECT_NE(problems[0].find("one level"), std::string::npos);
+  EXPECT_NE(problems[1].find("ramp 2: width_m"), std::string::npos);
+  EXPECT_NE(problems[2].find("ramp 3: start and end"), std::string::npos);
+  EXPECT_NE(problems[3].find("ramp 4: not finite"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace mlm::base_station

@@ -1,8 +1,9 @@
 // base_station_node: collects every robot's grids, poses and timings, merges the grids per level
 // (known start poses from <robot>/initial_pose), publishes the merged maps and tf
 // map -> <robot>/map, localizes the robots in the merged map by Monte Carlo (one
-// RobotLocalizationRos each), and exports the run when the simulator is done, on the ~export
-// service, or at shutdown.
+// RobotLocalizationRos each; where robots change level from localization/ramps_robot's 2.5D map
+// or a world file), and exports the run when the simulator is done, on the ~export service, or
+// at shutdown.
 #include "robot_localization_ros.hpp"
 
 #include "multilevel_mapping/base_station/node_config.hpp"
@@ -12,6 +13,7 @@
 #include <multilevel_mapping/LevelGrid.h>
 #include <multilevel_mapping/MergeStatus.h>
 #include <multilevel_mapping/SimStatus.h>
+#include <multilevel_mapping/SurfaceRamps.h>
 #include <multilevel_mapping/Timing.h>
 
 #include <geometry_msgs/PoseStamped.h>
@@ -38,6 +40,7 @@ constexpr char kPose[] = "pose";
 constexpr char kTiming[] = "timing";
 constexpr char kGroundTruth[] = "ground_truth";
 constexpr char kInitialPose[] = "initial_pose";
+constexpr char kSurfaceRamps[] = "surface_ramps";
 // Global.
 constexpr char kSimStatus[] = "/sim/status";
 constexpr char kMergedGrid[] = "merged_grid";
@@ -84,8 +87,19 @@ class BaseStationNode {
 
   void setUpLocalization() {
     LevelLayout layout;
+    const std::string& ramps_robot = config_.localization.ramps_robot;
     if (!config_.localization.level_layout_file.empty()) {
       layout = loadLevelLayout(config_.localization.level_layout_file);  // InputError: fatal
+    } else if (!ramps_robot.empty()) {
+      ramps_sub_ = nh_.subscribe<multilevel_mapping::SurfaceRamps>(
+          "/" + ramps_robot + "/" + topics::kSurfaceRamps, 2,
+          [this, ramps_robot](const multilevel_mapping::SurfaceRamps::ConstPtr& msg) {
+            station_->addBytesReceived(ramps_robot, ros::serialization::serializationLength(*msg));
+            pending_ramps_ = msg;
+            updateLayout();  // at once: a robot may be on the new ramp now
+          });
+      ROS_INFO("base_station: robots change level in the localization only on the ramps of %s's "
+               "2.5D map (/%s/%s)", ramps_robot.c_str(), ramps_robot.c_str(), topics::kSurfaceRamps);
     } else {
       ROS_WARN("base_station: no localization/level_layout_file: each merged level is localized "
                "on its own and no robot changes level in the localization");
@@ -247,8 +261,37 @@ class BaseStationNode {
       merged_pub_.publish(msg);
       mapPublisher(level).publish(msg.grid);
     }
+    updateLayout();
     for (auto& [robot, localizer] : localizers_) localizer->setMaps(merged);
     publishMergeStatus();
+  }
+
+  /// The ramps last heard from ramps_robot, moved into `map` once that robot is placed (here or,
+  /// when it is not yet, at a later merge), become every localizer's level layout.
+  void updateLayout() {
+    if (!pending_ramps_) return;
+    const std::string& robot = config_.localization.ramps_robot;
+    const std::optional<Pose3> T_map_robotmap = station_->robotPose(robot);
+    if (!T_map_robotmap) return;  // kept until the robot's map is placed
+    std::vector<MappedRamp> mapped;
+    for (const multilevel_mapping::SurfaceRamp& ramp : pending_ramps_->ramps) {
+      mapped.push_back({Vector3(ramp.start.x, ramp.start.y, ramp.start.z),
+                        Vector3(ramp.end.x, ramp.end.y, ramp.end.z), ramp.width_m});
+    }
+    pending_ramps_.reset();
+    std::vector<std::string> problems;
+    LevelLayout layout = layoutFromMappedRamps(
+        mapped, *T_map_robotmap, [this](double z_m) { return station_->levelAt(z_m); }, &problems);
+    for (const std::string& problem : problems) {
+      ROS_WARN_THROTTLE(10.0, "base_station: /%s/%s: %s: not used", robot.c_str(),
+                        topics::kSurfaceRamps, problem.c_str());
+    }
+    if (layout.ramps.size() != layout_ramps_) {
+      layout_ramps_ = layout.ramps.size();
+      ROS_INFO("base_station: %zu ramps from %s's 2.5D map join %zu levels", layout_ramps_,
+               robot.c_str(), layout.levels.size());
+    }
+    for (auto& [name, localizer] : localizers_) localizer->setLayout(layout);
   }
 
   void publishMergeStatus() {
@@ -356,6 +399,9 @@ class BaseStationNode {
   bool exported_ = false;
   std::vector<ros::Subscriber> subs_;
   ros::Subscriber status_sub_;
+  ros::Subscriber ramps_sub_;
+  multilevel_mapping::SurfaceRamps::ConstPtr pending_ramps_;  // not yet in the layout
+  std::size_t layout_ramps_ = 0;
   ros::Publisher merged_pub_;
   ros::Publisher merge_status_pub_;
   std::map<std::string, bool> last_merge_status_;

@@ -86,6 +86,57 @@ LevelLayout loadLevelLayout(const std::string& yaml_path) {
   return layout;
 }
 
+LevelLayout layoutFromMappedRamps(const std::vector<MappedRamp>& ramps,
+                                  const Pose3& T_map_robotmap,
+                                  const std::function<LevelId(double)>& level_at,
+                                  std::vector<std::string>* problems) {
+  LevelLayout layout;
+  auto problem = [&](std::size_t i, const std::string& what) {
+    if (problems != nullptr) problems->push_back("ramp " + std::to_string(i) + ": " + what);
+  };
+  auto addLevel = [&](LevelId id, double height_m) {
+    if (layout.find(id) == nullptr) layout.levels.push_back({id, height_m, {}});
+  };
+  for (std::size_t i = 0; i < ramps.size(); ++i) {
+    const MappedRamp& mapped = ramps[i];
+    if (!mapped.start.allFinite() || !mapped.end.allFinite() || !std::isfinite(mapped.width_m)) {
+      problem(i, "not finite");
+      continue;
+    }
+    if (!(mapped.width_m > 0.0)) {
+      problem(i, "width_m " + std::to_string(mapped.width_m) + " is not positive");
+      continue;
+    }
+    const Vector3 start = T_map_robotmap * mapped.start;
+    const Vector3 end = T_map_robotmap * mapped.end;
+    Ramp ramp;
+    ramp.start = start.head<2>();
+    ramp.end = end.head<2>();
+    ramp.width_m = mapped.width_m;
+    if (!(ramp.length_m() > 0.0)) {
+      problem(i, "start and end are one point");
+      continue;
+    }
+    ramp.from_level = level_at(start.z());
+    ramp.to_level = level_at(end.z());
+    if (ramp.from_level == ramp.to_level) {
+      problem(i, "its ends at " + std::to_string(start.z()) + " m and " +
+                     std::to_string(end.z()) + " m are on one level, " +
+                     std::to_string(ramp.from_level));
+      continue;
+    }
+    addLevel(ramp.from_level, start.z());
+    addLevel(ramp.to_level, end.z());
+    layout.ramps.push_back(ramp);
+  }
+  return layout;
+}
+
+bool withinOutline(const LevelLayout& layout, LevelId level, const Vector2& point) {
+  const LevelOutline* outline = layout.find(level);
+  return outline == nullptr || outline->outline.empty() || pointInPolygon(outline->outline, point);
+}
+
 std::optional<LevelId> nearestLevel(const LevelLayout& layout, double z_m) {
   std::optional<LevelId> best;
   double best_dz = 0.0;

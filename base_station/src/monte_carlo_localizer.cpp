@@ -54,6 +54,7 @@ void loadMonteCarloLocalizerConfig(ConfigReader& reader, MonteCarloLocalizerConf
   reader.get("converged_weight", config.converged_weight);
   reader.get("cluster_radius_m", config.cluster_radius_m);
   reader.get("cluster_yaw_rad", config.cluster_yaw_rad);
+  reader.get("layout_replay_m", config.layout_replay_m);
   reader.get("injection_ratio", config.injection_ratio);
   reader.get("fit_inlier_distance_m", config.fit_inlier_distance_m);
   reader.get("min_fit", config.min_fit);
@@ -76,6 +77,7 @@ void loadMonteCarloLocalizerConfig(ConfigReader& reader, MonteCarloLocalizerConf
   }
   if (!(config.cluster_radius_m > 0.0)) reader.fail("cluster_radius_m", "must be positive");
   if (!(config.cluster_yaw_rad > 0.0)) reader.fail("cluster_yaw_rad", "must be positive");
+  if (!(config.layout_replay_m >= 0.0)) reader.fail("layout_replay_m", "must be >= 0");
   if (!(config.injection_ratio > 0.0 && config.injection_ratio <= 1.0)) {
     reader.fail("injection_ratio", "must be in (0, 1]");
   }
@@ -122,6 +124,65 @@ void MonteCarloLocalizer::setLevelMap(LevelId level, const OccupancyGrid& grid,
 }
 
 bool MonteCarloLocalizer::hasMap(LevelId level) const { return mapOf(level) != nullptr; }
+
+std::optional<LevelId> MonteCarloLocalizer::setLayout(LevelLayout layout) {
+  layout_ = std::move(layout);
+  std::optional<LevelId> moved;
+  if (estimate_ && path_.size() >= 2) {
+    // A walker along the estimate's path, under the new layout. A step longer than a jump of
+    // the estimate (the filter changed its mind) restarts the walk there.
+    constexpr double kJumpM = 2.0;
+    Particle walker = path_.front();
+    classify(walker);
+    for (std::size_t k = 1; k < path_.size(); ++k) {
+      const Vector2 previous(walker.x_m, walker.y_m);
+      const Vector2 next(path_[k].x_m, path_[k].y_m);
+      if ((next - previous).norm() > kJumpM) {
+        walker = path_[k];
+        classify(walker);
+        continue;
+      }
+      walker.x_m = next.x();
+      walker.y_m = next.y();
+      if (!placeOnLevels(walker, previous)) walker.ramp = -1;  // off a side: stays on its level
+    }
+    // A walk that ends on a ramp needs nothing: classify() below puts the particles there on
+    // the ramp's levels by their place along it.
+    const LevelId current = estimate_->level;
+    if (walker.ramp < 0 && !estimate_->on_ramp && walker.level != current) {
+      for (Particle& p : particles_) {
+        if (p.level == current) p.level = walker.level;
+      }
+      moved = walker.level;
+      path_.clear();
+      path_length_m_ = 0.0;
+    }
+  }
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    particles_[i].ramp = -1;
+    impossible_[i] = classify(particles_[i]) ? 0 : 1;
+  }
+  if (moved) estimate_ = computeEstimate();
+  return moved;
+}
+
+void MonteCarloLocalizer::recordPath() {
+  if (!estimate_ || !(config_.layout_replay_m > 0.0)) return;
+  Particle place;
+  place.x_m = estimate_->T_map_base.translation().x();
+  place.y_m = estimate_->T_map_base.translation().y();
+  place.level = estimate_->level;
+  if (!path_.empty()) {
+    path_length_m_ += std::hypot(place.x_m - path_.back().x_m, place.y_m - path_.back().y_m);
+  }
+  path_.push_back(place);
+  while (path_.size() > 2) {
+    const double first = std::hypot(path_[1].x_m - path_[0].x_m, path_[1].y_m - path_[0].y_m);
+    if (path_length_m_ - first < config_.layout_replay_m) break;
+    path_length_m_ -= first;
+    path_.pop_front();
+  }
+}
 
 const MonteCarloLocalizer::LevelMap* MonteCarloLocalizer::mapOf(LevelId level) const {
   for (const LevelMap& map : maps_) {
@@ -211,6 +272,8 @@ void MonteCarloLocalizer::setInitialPose(const Pose2& T_map_base,
   initialized_ = true;
   force_update_ = true;
   w_slow_ = w_fast_ = 0.0;  // a new belief: its fit is averaged afresh
+  path_.clear();  // and its path starts afresh
+  path_length_m_ = 0.0;
   estimate_ = computeEstimate();
 }
 
@@ -229,6 +292,8 @@ bool MonteCarloLocalizer::globalLocalization() {
   initialized_ = true;
   force_update_ = true;
   w_slow_ = w_fast_ = 0.0;  // a new belief: its fit is averaged afresh
+  path_.clear();  // and its path starts afresh
+  path_length_m_ = 0.0;
   estimate_ = computeEstimate();
   return true;
 }
@@ -249,6 +314,8 @@ bool MonteCarloLocalizer::seedFromHypotheses(const std::vector<PoseHypothesis>& 
   initialized_ = true;
   force_update_ = true;
   w_slow_ = w_fast_ = 0.0;  // a new belief: its fit is averaged afresh
+  path_.clear();  // and its path starts afresh
+  path_length_m_ = 0.0;
   estimate_ = computeEstimate();
   return true;
 }
@@ -303,6 +370,7 @@ UpdateResult MonteCarloLocalizer::update(const Pose2& T_odom_base,
   sampleMotion(T_odom_previous, T_odom_base);
   if (maps_.empty()) {
     estimate_ = computeEstimate();
+    recordPath();
     return finish(UpdateStatus::kNoMap);
   }
   // 4. Sensor model.
@@ -314,6 +382,7 @@ UpdateResult MonteCarloLocalizer::update(const Pose2& T_odom_base,
     return finish(UpdateStatus::kAllImpossible);
   }
   estimate_ = computeEstimate();
+  recordPath();
   if (beam_x_.empty()) return finish(UpdateStatus::kMotionOnly);
   // 5. Augmented MCL on the fit (the weighted share of beams that end near a wall) rather than
   //    on the scan likelihood: with a sharp sensor model the likelihood swings by orders of

@@ -95,8 +95,7 @@ bool MonteCarloLocalizer::placeOnLevels(Particle& p, const Vector2& previous_xy)
       return true;
     }
   }
-  const LevelOutline* outline = layout_.find(p.level);
-  return outline == nullptr || pointInPolygon(outline->outline, xy);
+  return withinOutline(layout_, p.level, xy);
 }
 
 bool MonteCarloLocalizer::classify(Particle& p) const {
@@ -111,8 +110,7 @@ bool MonteCarloLocalizer::classify(Particle& p) const {
       return true;
     }
   }
-  const LevelOutline* outline = layout_.find(p.level);
-  return outline == nullptr || pointInPolygon(outline->outline, xy);
+  return withinOutline(layout_, p.level, xy);
 }
 
 double MonteCarloLocalizer::weighParticles() {

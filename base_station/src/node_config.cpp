@@ -9,6 +9,7 @@ void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& co
   reader.get("enabled", config.enabled);
   reader.get("robots", config.robots);
   reader.get("level_layout_file", config.level_layout_file);
+  reader.get("ramps_robot", config.ramps_robot);
   reader.get("max_range_m", config.observation.max_range_m);
   double max_tilt_deg = config.observation.max_tilt_rad * 180.0 / M_PI;
   reader.get("max_tilt_deg", max_tilt_deg);
@@ -19,6 +20,9 @@ void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& co
   reader.rejectUnknownKeys();
   if (!(config.observation.max_range_m > 0.0)) reader.fail("max_range_m", "must be positive");
   if (!(max_tilt_deg > 0.0)) reader.fail("max_tilt_deg", "must be positive");
+  if (!config.ramps_robot.empty() && !config.level_layout_file.empty()) {
+    reader.fail("ramps_robot", "set either it or level_layout_file, not both");
+  }
 }
 
 void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& config) {
@@ -44,6 +48,11 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
     if (std::find(config.robots.begin(), config.robots.end(), leader) == config.robots.end()) {
       reader.fail("leaders", leader + " is not in robots");
     }
+  }
+  const std::string& ramps_robot = config.localization.ramps_robot;
+  if (!ramps_robot.empty() &&
+      std::find(config.robots.begin(), config.robots.end(), ramps_robot) == config.robots.end()) {
+    reader.child("localization").fail("ramps_robot", ramps_robot + " is not in robots");
   }
   if (!(config.merge_period_s > 0.0)) reader.fail("merge_period_s", "must be positive");
   if (config.output_dir.empty()) reader.fail("output_dir", "must not be empty");

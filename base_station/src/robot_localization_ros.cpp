@@ -56,13 +56,26 @@ RobotLocalizationRos::RobotLocalizationRos(ros::NodeHandle& nh, const std::strin
 }
 
 LevelId RobotLocalizationRos::levelAt(double z_m) const {
-  return nearestLevel(layout_, z_m).value_or(0);  // without a layout: the start level, 0
+  if (!config_.localization.level_layout_file.empty()) {
+    return nearestLevel(layout_, z_m).value_or(0);
+  }
+  // The merged levels' ids, which a layout from a robot's ramps uses too.
+  return station_.levelAt(z_m);
+}
+
+void RobotLocalizationRos::setLayout(LevelLayout layout) {
+  layout_ = layout;
+  if (const std::optional<LevelId> moved = localizer_.setLayout(std::move(layout))) {
+    ROS_INFO("[%s] localization: its path crossed a ramp that the layout holds only now: on level "
+             "%d", robot_.c_str(), *moved);
+  }
 }
 
 void RobotLocalizationRos::setMaps(const std::map<LevelId, MergedLevel>& merged) {
   for (const auto& [level, merged_level] : merged) {
     if (merged_level.grid.width() == 0 || merged_level.grid.height() == 0) continue;
-    if (layout_.levels.empty()) {
+    if (config_.localization.level_layout_file.empty()) {
+      // No layout, or one from a robot's ramps: its ids are the merged levels'.
       localizer_.setLevelMap(level, merged_level.grid, merged_level.height_m);
       continue;
     }
@@ -81,9 +94,17 @@ void RobotLocalizationRos::setMaps(const std::map<LevelId, MergedLevel>& merged)
 
 void RobotLocalizationRos::setStartPose(const Pose3& T_map_base) {
   const Eigen::Vector3d std(0.05, 0.05, 0.02);  // what a known start pose is good for [m, rad]
+  const double z_m = T_map_base.translation().z();
+  const LevelId level = levelAt(z_m);
+  if (config_.localization.level_layout_file.empty() && layout_.find(level) == nullptr &&
+      !localizer_.filter().hasMap(level)) {
+    // The start level is known from the start pose itself: the filter starts now and follows
+    // odometry until its map comes, instead of starting then at a pose the robot has left.
+    layout_.levels.push_back({level, z_m, {}});
+    localizer_.setLayout(layout_);
+  }
   try {
-    localizer_.setInitialPose(toPose2(T_map_base), std.cwiseAbs2().asDiagonal(),
-                              levelAt(T_map_base.translation().z()));
+    localizer_.setInitialPose(toPose2(T_map_base), std.cwiseAbs2().asDiagonal(), level);
     start_pose_.reset();
   } catch (const InputError&) {
     start_pose_ = T_map_base;  // no map of its level yet (and no layout): at the first map

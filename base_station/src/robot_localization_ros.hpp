@@ -36,9 +36,12 @@ class RobotLocalizationRos {
                        tf2_ros::TransformBroadcaster& tf_broadcaster,
                        std::function<void()> on_consumed);
 
-  /// The merged maps, after each merge: matched to the layout's levels by height (without a
-  /// layout, each merged level is its own).
+  /// The merged maps, after each merge: matched to the file layout's levels by height (without
+  /// one, each merged level is its own, and a layout from a robot's ramps names them by the
+  /// merged ids).
   void setMaps(const std::map<LevelId, MergedLevel>& merged);
+  /// A new layout from a robot's ramps (localization/ramps_robot), in `map`, with merged ids.
+  void setLayout(LevelLayout layout);
   /// The robot's known start pose in `map` (from <robot>/initial_pose): the filter starts there.
   void setStartPose(const Pose3& T_map_base);
   /// The stamp of the newest scan consumed (localized, or skipped with a warning).

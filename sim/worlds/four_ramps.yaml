@@ -98,9 +98,13 @@ robots:
       - [2.0, 6.0]
   - name: leader
     kind: leader
-    start: [2.0, 12.0, 1.5708]
+    # As in the paper, the leader explores the ramps first (the follower reaches ground_to_a
+    # some 20 s after it): its 2.5D map's ramps are where the base station lets robots change
+    # level.
+    start: [6.0, 6.0, 1.5708]
     route:
-      - [2.0, 23.0]     # west of A, then north of the platforms
-      - [38.0, 23.0]
-      - [38.0, 2.0]     # east of B, then along the south wall
-      - [10.0, 2.0]
+      - [6.0, 18.0]     # up ground_to_a onto A
+      - [20.0, 18.0]    # up a_to_c onto C
+      - [34.0, 18.0]    # down b_to_c onto B
+      - [34.0, 4.0]     # down ground_to_b to the ground
+      - [10.0, 2.0]     # along the south wall

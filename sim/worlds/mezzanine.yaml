@@ -91,9 +91,13 @@ robots:
       - [2.6, 12.0]
   - name: leader
     kind: leader
+    # As in the paper, the leader explores the ramp (long before the follower climbs it): its
+    # 2.5D map's ramps are where the base station lets robots change level.
     start: [14.0, 5.5, 0.0]
     route:
-      - [26.0, 5.5]
-      - [26.0, 1.5]
-      - [12.0, 1.5]
-      - [12.0, 5.5]
+      - [28.8, 5.5]
+      - [28.8, 15.0]
+      - [9.0, 15.0]     # up long_ramp onto the mezzanine
+      - [9.0, 9.6]
+      - [2.6, 9.6]
+      - [2.6, 14.8]

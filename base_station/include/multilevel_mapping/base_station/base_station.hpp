@@ -61,6 +61,10 @@ class BaseStation {
   /// T_map_robotmap of a robot: the known start pose, or the one found by alignUnknownRobots;
   /// nullopt while neither exists.
   std::optional<Pose3> robotPose(const std::string& robot) const;
+  /// The merged level of a floor at `height_in_map_m` (levels are matched by height within
+  /// level_tolerance_m), registering a new one when no level is that near: the id its grids
+  /// will be merged under.
+  LevelId levelAt(double height_in_map_m) { return levels_.levelAt(height_in_map_m); }
   /// A robot's latest grid of one of its levels, in its own map frame. Robot level 0 is the level
   /// it starts on: the one aligned when the start pose is unknown.
   void updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid);

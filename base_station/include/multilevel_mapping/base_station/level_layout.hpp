@@ -5,6 +5,7 @@
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,7 +16,9 @@ namespace mlm::base_station {
 struct LevelOutline {
   LevelId id = 0;                ///< level id, unique within a layout
   double height_m = 0.0;         ///< floor height in `map` [m]
-  std::vector<Vector2> outline;  ///< simple polygon in `map` [m], CW or CCW, >= 3 points
+  /// Simple polygon in `map` [m], CW or CCW, >= 3 points; empty: the level has no known bounds
+  /// (a layout from a robot's 2.5D map, whose floors are only as large as seen so far).
+  std::vector<Vector2> outline;
 };
 
 /// A straight ramp: a rectangle from the centre of its foot edge to the centre of its top edge.
@@ -52,6 +55,28 @@ struct LevelLayout {
 /// read, a key is missing or malformed, ids repeat, an outline has < 3 points, a ramp names a
 /// level that does not exist or joins a level to itself, has width_m <= 0 or start == end.
 LevelLayout loadLevelLayout(const std::string& yaml_path);
+
+/// A ramp as a robot's 2.5D map reports it (leader ~surface_ramps), in that robot's map frame.
+struct MappedRamp {
+  Vector3 start = Vector3::Zero();  ///< centre of the foot edge; z: the lower floor's height [m]
+  Vector3 end = Vector3::Zero();    ///< centre of the top edge; z: the upper floor's height [m]
+  double width_m = 0.0;             ///< [m]
+};
+
+/// The layout that a robot's mapped ramps give, in `map`: each ramp moved by `T_map_robotmap`,
+/// its foot on level `level_at(z of start in map)` and its top on `level_at(z of end in map)`
+/// (the caller's level ids: the base station's, those of the merged grids). The layout's levels
+/// are the ones the ramps join, with the first height seen and no outline. A ramp that is not
+/// finite, has width_m <= 0 or start == end in x-y, or whose ends fall on one level is left out
+/// and described in `problems` (when given) as "ramp <i>: <problem>".
+LevelLayout layoutFromMappedRamps(const std::vector<MappedRamp>& ramps,
+                                  const Pose3& T_map_robotmap,
+                                  const std::function<LevelId(double)>& level_at,
+                                  std::vector<std::string>* problems = nullptr);
+
+/// Whether `point` may lie on `level`: inside its outline, or anywhere for a level with no
+/// outline or not in the layout.
+bool withinOutline(const LevelLayout& layout, LevelId level, const Vector2& point);
 
 /// The level whose floor height is nearest `z_m` [m]; nullopt for a layout without levels.
 std::optional<LevelId> nearestLevel(const LevelLayout& layout, double z_m);

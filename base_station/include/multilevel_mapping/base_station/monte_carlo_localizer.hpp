@@ -20,6 +20,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <random>
 #include <vector>
@@ -75,6 +76,11 @@ struct MonteCarloLocalizerConfig {
   // The estimate's cluster: particles on one level this close to its mean.
   double cluster_radius_m = 0.5;  ///< [m]
   double cluster_yaw_rad = 0.5;   ///< [rad]
+  /// A new layout (setLayout) is replayed along the estimate's path of the last this many
+  /// metres: a robot whose path crossed a ramp before the layout held it (the robot that maps
+  /// the ramps is on each one before its map can know it) moves to the level the ramp led to.
+  /// 0: no replay [m].
+  double layout_replay_m = 30.0;
   std::uint64_t seed = 1;             ///< of the filter's own random generator
 };
 
@@ -162,6 +168,13 @@ class MonteCarloLocalizer {
   /// level's likelihood table in O(cells); particles are kept.
   void setLevelMap(LevelId level, const OccupancyGrid& grid, double level_height_m);
   bool hasMap(LevelId level) const;
+  /// Replaces the layout (a robot's 2.5D map found more of its ramps). The estimate's path of
+  /// the last layout_replay_m is walked through the new layout from the level it started on;
+  /// when that walk ends on another level than the estimate's, the particles on the estimate's
+  /// level move to the walk's (the robot crossed a ramp the old layout lacked). Then every
+  /// particle is placed on the new layout's ramps and levels as an initialisation places it; the
+  /// weights stay. Returns the level the particles moved to, if they did.
+  std::optional<LevelId> setLayout(LevelLayout layout);
 
   /// A Gaussian cloud of max_particles around T_map_base with `covariance` of (x, y, yaw) on
   /// `level`. Throws InputError when the level is neither in the layout nor has a map, or the
@@ -229,6 +242,7 @@ class MonteCarloLocalizer {
   void resetWeights();
 
   LocalizationEstimate computeEstimate() const;
+  void recordPath();  // the estimate after an update, for setLayout's replay
   const LevelMap* mapOf(LevelId level) const;
   double levelHeight(LevelId level) const;
   void selectBeams(const Observation& observation);
@@ -237,6 +251,8 @@ class MonteCarloLocalizer {
 
   MonteCarloLocalizerConfig config_;
   LevelLayout layout_;
+  std::deque<Particle> path_;  // the estimate's place after each update (x, y, level), oldest first
+  double path_length_m_ = 0.0;  // along path_
   std::vector<LevelMap> maps_;
   std::vector<Particle> particles_;
   std::vector<double> log_weights_;        // normalised: log of Particle::weight

@@ -16,8 +16,12 @@ struct LocalizationNodeConfig {
   bool enabled = true;                          ///< run it at all
   std::vector<std::string> robots{"follower"};  ///< robots localized from their 2D `scan`
   /// World file whose `levels` and `ramps` say where particles may change level ("": every
-  /// merged level is its own place and no particle changes level).
+  /// merged level is its own place and no particle changes level, unless ramps_robot is set).
   std::string level_layout_file;
+  /// Robot (of `robots`) whose 2.5D map's ramps, on /<robot>/surface_ramps, say where particles
+  /// may change level, replacing the layout as the map grows; "": none. Not with
+  /// level_layout_file.
+  std::string ramps_robot;
   ScanObservationConfig observation;  ///< keys max_range_m, max_tilt_deg
   /// Publish tf map -> <robot>/odom as amcl does. Off by default: the robots of this stack
   /// publish <robot>/map -> <robot>/odom themselves, and a frame has one parent in tf.

@@ -56,6 +56,9 @@ class RobotLocalizer {
   void setInitialPose(const Pose2& T_map_base, const Eigen::Matrix3d& covariance, LevelId level);
   /// Global localization at the next scan that has endpoints and finds a map.
   void requestGlobalLocalization() { global_pending_ = true; }
+  /// Replaces the level layout; the level the particles moved to, if the estimate's path
+  /// crossed a ramp the old layout lacked (MonteCarloLocalizer::setLayout).
+  std::optional<LevelId> setLayout(LevelLayout layout) { return mcl_.setLayout(std::move(layout)); }
   bool globalLocalizationPending() const { return global_pending_; }
 
   /// One scan taken at `stamp_s` [s] with the odometry pose it was taken at.
