@@ -4,7 +4,8 @@
 //                      [--output DIR] [--ramps-period S]
 // --route follower: a leader drives the follower's route (up and down the ramps). Prints one
 // JSON object: trajectory ATE per axis (LiDAR odometry, and wheel+IMU dead reckoning beside
-// it), floor removal shares on the raw points, OM_A's occupied cells near the world's walls,
+// it), floor removal shares on the raw points, OM_A's occupied cells near the world's walls
+// (those of the edge features' height band),
 // the 2.5D map's surface height error and cross-level overwrites, stage times and map memory.
 // --ramps-period S: the levels and ramps are derived every S s of sim time, as leader_node's
 // ramps_period_s, and `ramps_found` says per world ramp when the leader first drove onto it
@@ -86,8 +87,8 @@ void printTimes(const char* key, const std::vector<double>& samples_ms) {
   if (stats) std::printf("    \"%s\": {\"median\": %.3f, \"p99\": %.3f},\n", key, stats->median, stats->p99);
 }
 
-// Share of a level grid's occupied cells within 0.1 m of the world's walls cut at the level's
-// floor plus the 2D LiDAR height (as mlm_evaluate_maps does for the follower's maps).
+// Share of a level grid's occupied cells within 0.1 m of the world's walls, `cut` being the
+// walls of the height band the grid was built from.
 double occupiedNearWalls(const OccupancyGrid& grid, const sim::SegmentDistance& cut, std::size_t& occupied) {
   std::size_t near = 0;
   occupied = 0;
@@ -227,9 +228,14 @@ int run(int argc, char** argv) {
   }
   std::printf("},\n");
 
-  // OM_A per level, against the world cut at the level's floor (the leader's map frame is the
-  // world frame moved to its start pose) plus 0.3 m.
+  // OM_A per level, against the world's surfaces in the edge features' height band above the
+  // level's floor (the leader's map frame is the world frame moved to its start pose): the
+  // world cut every 0.1 m across the band. One cut at one height would miss what the band
+  // sees of walls that end inside it: on four_ramps' 2.0 m platform, the band (2.1-4.0 m)
+  // holds the last 0.1 m of the 1.2 m platform's guard walls, which a cut at 2.3 m misses.
   const auto mesh = sim::buildWorldMesh(world);
+  const double band_min = config.features.band_min_m;
+  const double band_max = config.features.band_max_m;
   std::printf("  \"om_a\": {");
   bool first = true;
   for (const auto& [level, grid] : mapper.grids()) {
@@ -237,7 +243,12 @@ int run(int argc, char** argv) {
     const Pose2 T_world_start_2d = toPose2(*T_world_start);
     in_world.setOrigin(T_world_start_2d * grid.origin());
     const double floor_z = T_world_start->translation().z() + grid.levelHeight();
-    const sim::SegmentDistance cut(sim::sliceMesh(mesh, floor_z + 0.3));
+    std::vector<sim::Segment2> walls;
+    for (double dz = band_min; dz <= band_max + 1e-9; dz += 0.1) {
+      const std::vector<sim::Segment2> slice = sim::sliceMesh(mesh, floor_z + dz);
+      walls.insert(walls.end(), slice.begin(), slice.end());
+    }
+    const sim::SegmentDistance cut(std::move(walls));
     std::size_t occupied = 0;
     const double share = occupiedNearWalls(in_world, cut, occupied);
     std::printf("%s\"%d\": {\"height_m\": %.3f, \"occupied_cells\": %zu, "
