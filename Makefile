@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 export PATH := /usr/bin:$(PATH)
 
-.PHONY: all deps build test demo eval bench clean
+.PHONY: all deps build test demo eval bench sanitize clean
 all: build
 
 deps:
@@ -23,6 +23,10 @@ eval: build
 
 bench: build
 	@scripts/bench.sh
+
+# The unit tests under AddressSanitizer and UndefinedBehaviorSanitizer, in build_sanitize/.
+sanitize: deps
+	@scripts/sanitize.sh
 
 clean:
 	rm -rf build

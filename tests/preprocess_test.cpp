@@ -159,8 +159,10 @@ TEST(Preprocess, IsDeterministicAndFastOnATurn) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() /
       20;
   std::cout << "preprocess of 28,800 points: " << ms << " ms\n";
-#ifdef NDEBUG
-  EXPECT_LT(ms, 10.0);  // a loose bound for loaded CI machines; the benchmark measures it
+  // A loose bound for loaded CI machines (the benchmark measures it); none in a debug or a
+  // sanitizer build (scripts/sanitize.sh), whose times say nothing.
+#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
+  EXPECT_LT(ms, 10.0);
 #endif
 }
 

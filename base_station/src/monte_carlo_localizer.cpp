@@ -159,8 +159,7 @@ std::optional<LevelId> MonteCarloLocalizer::setLayout(LevelLayout layout) {
     }
   }
   for (std::size_t i = 0; i < particles_.size(); ++i) {
-    particles_[i].ramp = -1;
-    impossible_[i] = classify(particles_[i]) ? 0 : 1;
+    impossible_[i] = classify(particles_[i]) ? 0 : 1;  // ramp indices of the new layout
   }
   if (moved) estimate_ = computeEstimate();
   return moved;
