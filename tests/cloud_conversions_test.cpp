@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace mlm::leader {
 namespace {
@@ -23,11 +24,12 @@ sensor_msgs::PointCloud2 cloudMsg(std::size_t n, bool with_surface) {
     modifier.setPointCloud2FieldsByString(1, "xyz");
   }
   modifier.resize(n);
-  sensor_msgs::PointCloud2Iterator<float> x(msg, "x");
-  for (std::size_t i = 0; i < n; ++i, ++x) {
-    x[0] = static_cast<float>(i);
-    x[1] = 2.0f * static_cast<float>(i);
-    x[2] = i == 1 ? std::nanf("") : -1.0f;
+  // By memcpy: with the 1-byte surface field a point is 13 bytes, and PointCloud2Iterator<float>
+  // would bind float references to unaligned addresses (undefined behaviour; UBSan says so).
+  for (std::size_t i = 0; i < n; ++i) {
+    const float xyz[3] = {static_cast<float>(i), 2.0f * static_cast<float>(i),
+                          i == 1 ? std::nanf("") : -1.0f};
+    std::memcpy(&msg.data[i * msg.point_step], xyz, sizeof(xyz));
   }
   if (with_surface) {
     sensor_msgs::PointCloud2Iterator<std::uint8_t> surface(msg, "surface");
