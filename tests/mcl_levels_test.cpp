@@ -24,13 +24,17 @@ struct TwoLevels {
                                           join(gap_wall, ramp_walls)),
                                      box(13.5, 0.8, 14.5, 1.8));
   std::vector<Segment> all = join(level0, level1);
+
+  void setMaps(MonteCarloLocalizer& filter) const {
+    filter.setLevelMap(0, rasterise(level0, 0, 0, 10, 6), 0.0);
+    filter.setLevelMap(1, rasterise(level1, 6, 0, 16, 6), 1.0);
+  }
 };
 
 TEST(LevelAwareness, ParticlesCrossTheRampOntoLevelOne) {
   const TwoLevels world;
   MonteCarloLocalizer filter(testConfig(), world.layout);
-  filter.setLevelMap(0, rasterise(world.level0, 0, 0, 10, 6), 0.0);
-  filter.setLevelMap(1, rasterise(world.level1, 6, 0, 16, 6), 1.0);
+  world.setMaps(filter);
   const std::vector<Pose2> truth = route({{3, 3}, {14, 3}}, 0.0);
   filter.setInitialPose(truth[0], Eigen::Vector3d(0.01, 0.01, 0.003).asDiagonal(), 0);
   NoisyOdometry odometry(2);
@@ -81,8 +85,7 @@ TEST(LevelAwareness, LeavingARampThroughItsSideIsImpossible) {
   config.random_injection = false;
   config.alpha1 = config.alpha2 = config.alpha3 = config.alpha4 = 0.0;
   MonteCarloLocalizer filter(config, world.layout);
-  filter.setLevelMap(0, rasterise(world.level0, 0, 0, 10, 6), 0.0);
-  filter.setLevelMap(1, rasterise(world.level1, 6, 0, 16, 6), 1.0);
+  world.setMaps(filter);
   // On the ramp, heading across it: a 1 m step to the side leaves through the side edge.
   filter.setInitialPose(makePose2(8, 3, M_PI / 2), Eigen::Matrix3d::Zero(), 0);
   ASSERT_TRUE(filter.particles().front().ramp == 0);
@@ -113,8 +116,7 @@ TEST(LevelAwareness, MappedRampsLetParticlesChangeLevelEvenWhenLate) {
     config.random_injection = false;  // injection would find level 1 without any ramp
     if (when == When::kAfterNoReplay) config.layout_replay_m = 0.0;
     MonteCarloLocalizer filter(config);
-    filter.setLevelMap(0, rasterise(world.level0, 0, 0, 10, 6), 0.0);
-    filter.setLevelMap(1, rasterise(world.level1, 6, 0, 16, 6), 1.0);
+    world.setMaps(filter);
     const std::vector<Pose2> truth = route({{3, 3}, {14, 3}}, 0.0);
     filter.setInitialPose(truth[0], Eigen::Vector3d(0.01, 0.01, 0.003).asDiagonal(), 0);
     NoisyOdometry odometry(2);
