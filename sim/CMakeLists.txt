@@ -14,6 +14,7 @@ add_library(mlm_sim_core
   src/camera.cpp
   src/camera_config.cpp
   src/camera_shading.cpp
+  src/random_world.cpp
   src/noise.cpp
   src/robot_motion.cpp
   src/simulator.cpp
@@ -28,6 +29,7 @@ mlm_add_gtest(ray_caster_test mlm_sim_core)
 mlm_add_gtest(lidar2d_test mlm_sim_core)
 mlm_add_gtest(lidar3d_test mlm_sim_core)
 mlm_add_gtest(camera_test mlm_sim_core)
+mlm_add_gtest(random_world_test mlm_sim_core)
 mlm_add_gtest(noise_test mlm_sim_core)
 mlm_add_gtest(simulator_test mlm_sim_core)
 
