@@ -2,8 +2,9 @@
 // (known start poses from <robot>/initial_pose), publishes the merged maps and tf
 // map -> <robot>/map, localizes the robots in the merged map by Monte Carlo (one
 // RobotLocalizationRos each; where robots change level from localization/ramps_robot's 2.5D map
-// or a world file), and exports the run when the simulator is done, on the ~export service, or
-// at shutdown.
+// or a world file), relays each leader's new ramp entrances (/<leader>/ramp_goal) into a
+// follower's map frame as that follower's /<follower>/ramp_goal, and exports the run when the
+// simulator is done, on the ~export service, or at shutdown.
 #include "robot_localization_ros.hpp"
 
 #include "multilevel_mapping/base_station/node_config.hpp"
@@ -41,6 +42,7 @@ constexpr char kTiming[] = "timing";
 constexpr char kGroundTruth[] = "ground_truth";
 constexpr char kInitialPose[] = "initial_pose";
 constexpr char kSurfaceRamps[] = "surface_ramps";
+constexpr char kRampGoal[] = "ramp_goal";  // a leader's out, a follower's in
 // Global.
 constexpr char kSimStatus[] = "/sim/status";
 constexpr char kMergedGrid[] = "merged_grid";
@@ -56,6 +58,7 @@ class BaseStationNode {
     loadConfig(private_nh);
     station_.emplace(config_.core);
     for (const std::string& robot : config_.robots) subscribeRobot(robot);
+    relayRampGoalsOfLeaders();
     if (config_.localization.enabled) setUpLocalization();
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &BaseStationNode::onSimStatus, this);
     merged_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kMergedGrid, 10, true);
@@ -111,6 +114,67 @@ class BaseStationNode {
       localizers_.emplace(robot, std::make_unique<RobotLocalizationRos>(
                                      nh_, robot, config_, layout, *station_, tf_buffer_,
                                      tf_broadcaster_, [this] { acknowledge(); }));
+    }
+  }
+
+  /// Each leader's ramp entrances go to the followers (the robots that are not leaders).
+  void relayRampGoalsOfLeaders() {
+    for (const std::string& robot : config_.robots) {
+      if (std::find(config_.leaders.begin(), config_.leaders.end(), robot) != config_.leaders.end()) {
+        subs_.push_back(nh_.subscribe<geometry_msgs::PoseStamped>(
+            "/" + robot + "/" + topics::kRampGoal, 10,
+            [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) {
+              pending_goals_.push_back({robot, *msg});
+              relayRampGoals();
+            }));
+      } else {
+        goal_pubs_[robot] = nh_.advertise<geometry_msgs::PoseStamped>(
+            "/" + robot + "/" + topics::kRampGoal, 10, true);
+        followers_.push_back(robot);
+        goals_sent_[robot] = 0;
+      }
+    }
+  }
+
+  /// Moves each waiting goal from its leader's map into the map of the follower that was sent
+  /// the fewest goals so far (the first in `robots` on a tie), once both maps are placed; a goal
+  /// in another frame than the leader's map is dropped with a warning.
+  void relayRampGoals() {
+    for (auto it = pending_goals_.begin(); it != pending_goals_.end();) {
+      const auto& [leader, goal] = *it;
+      std::string frame = goal.header.frame_id;
+      if (!frame.empty() && frame[0] == '/') frame.erase(0, 1);
+      if (frame != leader + "/map") {
+        ROS_WARN("base_station: /%s/%s in frame '%s' dropped: a leader's ramp goals must be in "
+                 "its map frame '%s/map'", leader.c_str(), topics::kRampGoal, frame.c_str(),
+                 leader.c_str());
+        it = pending_goals_.erase(it);
+        continue;
+      }
+      const std::optional<Pose3> T_map_leadermap = station_->robotPose(leader);
+      std::optional<std::string> chosen;
+      for (const std::string& follower : followers_) {
+        if (station_->robotPose(follower) &&
+            (!chosen || goals_sent_.at(follower) < goals_sent_.at(*chosen))) {
+          chosen = follower;
+        }
+      }
+      if (!T_map_leadermap || !chosen) {  // kept until both maps are placed
+        ++it;
+        continue;
+      }
+      const Pose3 T_followermap_goal = station_->robotPose(*chosen)->inverse() * *T_map_leadermap *
+                                       ros_conversions::fromPoseMsg(goal.pose);
+      geometry_msgs::PoseStamped out;
+      out.header.stamp = goal.header.stamp;
+      out.header.frame_id = *chosen + "/map";
+      out.pose = ros_conversions::toPoseMsg(T_followermap_goal);
+      goal_pubs_.at(*chosen).publish(out);
+      ++goals_sent_[*chosen];
+      ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) sent to %s as (%.2f, %.2f) in %s",
+               leader.c_str(), goal.pose.position.x, goal.pose.position.y, chosen->c_str(),
+               out.pose.position.x, out.pose.position.y, out.header.frame_id.c_str());
+      it = pending_goals_.erase(it);
     }
   }
 
@@ -217,6 +281,7 @@ class BaseStationNode {
       it->second->setStartPose(ros_conversions::fromPoseMsg(msg.pose.pose));
     }
     ROS_INFO("base_station: start pose of %s set", robot.c_str());
+    relayRampGoals();
   }
 
   void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
@@ -262,6 +327,7 @@ class BaseStationNode {
       mapPublisher(level).publish(msg.grid);
     }
     updateLayout();
+    relayRampGoals();
     for (auto& [robot, localizer] : localizers_) localizer->setMaps(merged);
     publishMergeStatus();
   }
@@ -400,6 +466,10 @@ class BaseStationNode {
   std::vector<ros::Subscriber> subs_;
   ros::Subscriber status_sub_;
   ros::Subscriber ramps_sub_;
+  std::vector<std::pair<std::string, geometry_msgs::PoseStamped>> pending_goals_;  // (leader, goal)
+  std::map<std::string, ros::Publisher> goal_pubs_;  // per follower
+  std::vector<std::string> followers_;              // the robots that are not leaders
+  std::map<std::string, int> goals_sent_;            // per follower
   multilevel_mapping::SurfaceRamps::ConstPtr pending_ramps_;  // not yet in the layout
   std::size_t layout_ramps_ = 0;
   ros::Publisher merged_pub_;
