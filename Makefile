@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 export PATH := /usr/bin:$(PATH)
 
-.PHONY: all deps build test demo eval bench sanitize clean
+.PHONY: all deps build test demo eval bench model sanitize clean
 all: build
 
 deps:
@@ -23,6 +23,10 @@ eval: build
 
 bench: build
 	@scripts/bench.sh
+
+# Regenerates the ramp detector's data, retrains it and scores it (models/ramp_detector.md).
+model: build
+	@scripts/make_model.sh
 
 # The unit tests under AddressSanitizer and UndefinedBehaviorSanitizer, in build_sanitize/.
 sanitize: deps

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every built-in world (or the given ones: names or world files) with fixed seeds and
-# writes output/eval/<world>/report.json and output/eval/summary.md.
+# writes output/eval/<world>/report.json and output/eval/summary.md, then scores the ramp
+# detector (output/eval/ramp_detector.json).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 SEED="${SEED:-1}"
@@ -41,6 +42,10 @@ for world in "${worlds[@]}"; do
     status=1
   fi
 done
+# The camera's ramp detector: held-out test worlds and the four_ramps leader route.
+echo "eval: ramp detector (output/eval/ramp_detector.json)"
+"${MLM_ROOT}/scripts/eval_ramp_detector.sh" "${eval_dir}/ramp_detector.json" ||
+  { echo "eval: ramp detector failed" >&2; status=1; }
 [ ${#reports[@]} -gt 0 ] && /usr/bin/python3 "${MLM_ROOT}/scripts/eval_summary.py" \
   "${eval_dir}/summary.md" "${reports[@]}"
 exit "${status}"

@@ -3,6 +3,7 @@
 # quiet when everything is there; works as root or as a user with sudo.
 #   scripts/install_deps.sh          what make demo and make test need
 #   scripts/install_deps.sh --rviz   also rviz, for demo.launch rviz:=true
+#   scripts/install_deps.sh --model  also PyTorch and onnx, for make model (training the ramp detector)
 set -euo pipefail
 
 PACKAGES=(
@@ -33,6 +34,9 @@ PACKAGES=(
 
 if [ "${1:-}" = "--rviz" ]; then
   PACKAGES+=(rviz)
+fi
+if [ "${1:-}" = "--model" ]; then
+  PACKAGES+=(python3-torch python3-onnx)
 fi
 
 missing=()

@@ -1,0 +1,181 @@
+#include "multilevel_mapping/leader/ramp_fusion.hpp"
+#include "multilevel_mapping/sim/camera.hpp"
+#include "multilevel_mapping/sim/lidar3d.hpp"
+#include "multilevel_mapping/sim/mesh.hpp"
+#include "multilevel_mapping/sim/world.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace mlm::leader {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A 0.8 m platform from x = 11, a 1.6 m wide ramp up to it from (6, 6) (9.09 deg), a low slab
+// on the floor to its right and the room's walls.
+const char* kWorld = R"(
+name: fusion
+levels:
+  - {id: 0, height_m: 0.0, outline: [[0, 0], [16, 0], [16, 12], [0, 12]]}
+  - {id: 1, height_m: 0.8, outline: [[11, 0], [16, 0], [16, 12], [11, 12]], thickness_m: 0.8}
+ramps:
+  - {name: r, from_level: 0, to_level: 1, start: [6, 6], end: [11, 6], width_m: 1.6}
+boxes:
+  - {level: 0, center: [6.5, 3.0], size: [2.0, 1.5, 0.2]}
+walls:
+  - {level: 0, height_m: 3.0, points: [[0, 0], [16, 0], [16, 12], [0, 12], [0, 0]]}
+robots:
+  - {name: f, kind: follower, start: [1, 1, 0], route: [[2, 1]]}
+)";
+
+struct Scene {
+  sim::World world = sim::parseWorld(kWorld, "test");
+  std::unique_ptr<sim::RayCaster> caster = sim::makeRayCaster(sim::buildWorldMesh(world));
+  sim::CameraConfig camera_config;
+  PinholeCamera camera;
+  Pose3 T_map_optical;
+  std::vector<Eigen::Vector3f> points;
+  sim::CameraFrame frame;
+
+  explicit Scene(const Pose3& T_world_base) {
+    const sim::CameraIntrinsics K = sim::intrinsics(camera_config);
+    camera = {K.width, K.height, K.fx, K.fy, K.cx, K.cy};
+    T_map_optical = T_world_base * sim::cameraOpticalInBase(camera_config);
+    std::mt19937_64 rng(5);
+    frame = sim::renderCamera(*caster, world, T_world_base, camera_config, 0.0, rng);
+    const sim::Lidar3dConfig lidar;
+    const sim::Scan3d scan = sim::simulateScan3d(*caster, T_world_base, lidar, world.materials, 0.0, rng);
+    const Pose3 T_world_lidar = T_world_base * Eigen::Translation3d(0, 0, lidar.mount_height_m);
+    for (const Eigen::Vector3f& p : scan.points_in_lidar) {
+      points.push_back((T_world_lidar * p.cast<double>()).cast<float>());
+    }
+  }
+  RampDetection rampBox() const {
+    const sim::RampBox& b = frame.ramp_boxes.at(0);
+    return {double(b.x_min), double(b.y_min), b.x_max + 1.0, b.y_max + 1.0, 0.9};
+  }
+};
+
+TEST(RampFusion, MeasuresTheRampSeenFromBehindItsFoot) {
+  for (const double distance : {2.5, 4.0, 5.0}) {
+    const Scene scene(makePose3(Vector3(6.0 - distance, 6.2, 0.0), 0, 0, 0.05));
+    ASSERT_EQ(scene.frame.ramp_boxes.size(), 1u);
+    const RampFusionResult fused = fuseRampDetection(scene.rampBox(), scene.camera,
+                                                     scene.T_map_optical, scene.points, KnownFloors{0.0, {}}, {});
+    ASSERT_TRUE(fused.accepted) << distance << " m: " << fused.rejection;
+    const FusedRamp& ramp = fused.ramp;
+    EXPECT_NEAR(ramp.slope_rad / kDeg, std::atan(0.8 / 5.0) / kDeg, 1.0) << distance << " m";
+    EXPECT_LT((ramp.foot.head<2>() - Vector2(6.0, 6.0)).norm(), 0.15) << distance << " m";
+    EXPECT_NEAR(ramp.foot.z(), 0.0, 0.02);
+    EXPECT_TRUE(ramp.foot_on_floor);
+    EXPECT_NEAR(ramp.yaw_rad, 0.0, 2.0 * kDeg);
+    EXPECT_GT(ramp.width_m, 1.0);
+    EXPECT_LT(ramp.width_m, 1.7);
+    EXPECT_GT(ramp.top.z(), 0.3);
+    EXPECT_LE(ramp.top.z(), 0.85);
+    EXPECT_NEAR(ramp.entrance().translation().x(), ramp.foot.x(), 1e-12);
+  }
+}
+
+// Knowing the platform's height too, the top edge lands on it; looking down from the platform,
+// the top is the entrance.
+TEST(RampFusion, PutsBothEndsOnKnownFloors) {
+  const Scene below(makePose3(Vector3(3.5, 6.2, 0.0), 0, 0, 0.05));
+  const RampFusionResult up =
+      fuseRampDetection(below.rampBox(), below.camera, below.T_map_optical, below.points, KnownFloors{0.0, {0.8}}, {});
+  ASSERT_TRUE(up.accepted) << up.rejection;
+  EXPECT_TRUE(up.ramp.top_on_floor);
+  EXPECT_LT((up.ramp.top - Vector3(11.0, 6.0, 0.8)).norm(), 0.25);
+  const Scene above(makePose3(Vector3(13.0, 6.0, 0.8), 0, 0, M_PI));
+  ASSERT_EQ(above.frame.ramp_boxes.size(), 1u);
+  const RampFusionResult down =
+      fuseRampDetection(above.rampBox(), above.camera, above.T_map_optical, above.points, KnownFloors{0.8, {0.0}}, {});
+  ASSERT_TRUE(down.accepted) << down.rejection;
+  // The floor below is 0.48 m under the lowest points seen: too far to be sure it is the ramp's.
+  EXPECT_FALSE(down.ramp.foot_on_floor);
+  EXPECT_NEAR(down.ramp.foot.y(), 6.0, 0.1);
+  EXPECT_GT(down.ramp.foot.x(), 6.0);
+  EXPECT_NEAR(down.ramp.yaw_rad, 0.0, 2.0 * kDeg);  // uphill, whichever way it is seen
+  EXPECT_TRUE(down.ramp.entrance_at_top);
+  EXPECT_LT((down.ramp.entrance().translation() - Vector2(11.0, 6.0)).norm(), 0.2);
+  EXPECT_FALSE(up.ramp.entrance_at_top);
+  EXPECT_NEAR(down.ramp.slope_rad / kDeg, std::atan(0.8 / 5.0) / kDeg, 1.0);
+}
+
+TEST(RampFusion, RejectsBoxesWithoutAnInclinedWalkablePlane) {
+  const Scene scene(makePose3(Vector3(2.0, 6.0, 0.0), 0, 0, 0.0));
+  const RampFusionConfig config;
+  // The floor right in front of the robot, the slab (floor-like), and the far wall.
+  const RampDetection floor{100, 200, 220, 240, 0.9};
+  const RampFusionResult on_floor =
+      fuseRampDetection(floor, scene.camera, scene.T_map_optical, scene.points, KnownFloors{0.0, {}}, config);
+  EXPECT_FALSE(on_floor.accepted);
+  EXPECT_NE(on_floor.rejection.find("no inclined plane"), std::string::npos) << on_floor.rejection;
+  const Scene slab_view(makePose3(Vector3(3.0, 3.0, 0.0), 0, 0, 0.0));
+  const RampDetection slab{120, 110, 320, 200, 0.9};
+  EXPECT_FALSE(fuseRampDetection(slab, slab_view.camera, slab_view.T_map_optical, slab_view.points,
+                                 KnownFloors{0.0, {}}, config)
+                   .accepted);
+  const RampDetection wall{0, 0, 320, 90, 0.9};
+  EXPECT_FALSE(
+      fuseRampDetection(wall, scene.camera, scene.T_map_optical, scene.points, KnownFloors{0.0, {}}, config).accepted);
+  const RampDetection sliver{150, 150, 152, 151, 0.9};
+  const RampFusionResult few =
+      fuseRampDetection(sliver, scene.camera, scene.T_map_optical, scene.points, KnownFloors{0.0, {}}, config);
+  EXPECT_FALSE(few.accepted);
+  EXPECT_NE(few.rejection.find("fewer than"), std::string::npos) << few.rejection;
+}
+
+FusedRamp sighting(double x, double y, double yaw, bool on_floor = true) {
+  FusedRamp ramp;
+  ramp.foot = Vector3(x, y, 0.0);
+  ramp.top = Vector3(x + 4.0 * std::cos(yaw), y + 4.0 * std::sin(yaw), 0.7);
+  ramp.slope_rad = 10.0 * kDeg;
+  ramp.width_m = 1.5;
+  ramp.yaw_rad = yaw;
+  ramp.foot_on_floor = on_floor;
+  return ramp;
+}
+
+TEST(RampTracker, ConfirmsARampAtItsThirdEntranceOnAFloorAndKeepsRampsApart) {
+  RampTracker tracker(1.5, 3);
+  EXPECT_EQ(tracker.add(sighting(6.0, 9.5, M_PI / 2)).id, 0);
+  // A second ramp 10 m away, one crossing the first at right angles, and a sighting of the
+  // first whose foot was not on a floor (seen from its side, the foot beyond the points).
+  EXPECT_EQ(tracker.add(sighting(16.0, 9.5, 0.0)).id, 1);
+  EXPECT_EQ(tracker.add(sighting(4.5, 11.0, 0.0)).id, 2);
+  const RampTracker::Update outlier = tracker.add(sighting(6.3, 10.6, M_PI / 2, false));
+  EXPECT_EQ(outlier.id, 0);
+  EXPECT_FALSE(outlier.confirmed_now);
+  EXPECT_FALSE(tracker.add(sighting(6.1, 9.4, M_PI / 2 + 0.02)).confirmed_now);
+  const RampTracker::Update third = tracker.add(sighting(5.9, 9.5, M_PI / 2 - 0.02));
+  EXPECT_EQ(third.id, 0);
+  EXPECT_TRUE(third.confirmed_now);
+  EXPECT_FALSE(tracker.add(sighting(6.0, 9.5, M_PI / 2)).confirmed_now);  // once only
+  ASSERT_EQ(tracker.ramps().size(), 3u);
+  const RampTracker::Ramp& ramp = tracker.ramps()[0];
+  EXPECT_TRUE(ramp.confirmed);
+  EXPECT_FALSE(tracker.ramps()[1].confirmed);
+  // The foot from the sightings on the floor only: the median of 6.0, 6.1, 5.9 (6.0 again).
+  EXPECT_NEAR(third.entrance.translation().x(), 6.0, 1e-12);
+  EXPECT_NEAR(third.entrance.translation().y(), 9.5, 1e-12);
+  EXPECT_NEAR(yawOf(third.entrance), M_PI / 2, 0.01);
+  EXPECT_EQ(ramp.sightings.size(), 5u);
+}
+
+// Seen from its top, a ramp is entered at the top, heading down it.
+TEST(RampTracker, EntersARampSeenFromAboveAtItsTop) {
+  RampTracker tracker(1.5, 1);
+  FusedRamp from_above = sighting(6.0, 9.5, M_PI / 2, false);
+  from_above.top_on_floor = true;
+  from_above.entrance_at_top = true;
+  const RampTracker::Update update = tracker.add(from_above);
+  ASSERT_TRUE(update.confirmed_now);
+  EXPECT_NEAR(update.entrance.translation().y(), 13.5, 1e-12);
+  EXPECT_NEAR(std::remainder(yawOf(update.entrance) + M_PI / 2, 2 * M_PI), 0.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace mlm::leader

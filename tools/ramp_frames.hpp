@@ -1,0 +1,60 @@
+// The ramp detector's frames: world seed -> randomised world -> camera views -> rendered,
+// domain-randomised images with their ground-truth ramp boxes. Shared by mlm_ramp_dataset
+// (training data) and mlm_ramp_eval (held-out test figures), so both see the same frames.
+#pragma once
+
+#include "multilevel_mapping/sim/camera.hpp"
+#include "multilevel_mapping/sim/mesh.hpp"
+#include "multilevel_mapping/sim/random_world.hpp"
+#include "multilevel_mapping/sim/ray_caster.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <random>
+
+namespace mlm::tools {
+
+/// A box counts in the figures only when the ramp shows at least this many pixels (of 320 x
+/// 240) and its box is at least kMinScoredBoxSidePx on each side: a smaller one is "difficult"
+/// as in PASCAL VOC, neither a miss when not found nor a false detection when found.
+constexpr int kMinScoredRampPixels = 300;
+constexpr int kMinScoredBoxSidePx = 12;
+
+inline bool scoredBox(const sim::RampBox& box) {
+  return box.visible_pixels >= kMinScoredRampPixels &&
+         box.x_max - box.x_min + 1 >= kMinScoredBoxSidePx &&
+         box.y_max - box.y_min + 1 >= kMinScoredBoxSidePx;
+}
+
+/// The leader's camera (config/sim.yaml) at a view's mount.
+inline sim::CameraConfig frameCamera(const sim::CameraView& view) {
+  sim::CameraConfig config;
+  config.width = 320;
+  config.height = 240;
+  config.horizontal_fov_deg = 57.0;
+  config.max_range_m = 20.0;
+  config.mount_height_m = view.mount_height_m;
+  config.mount_pitch_deg = view.mount_pitch_deg;
+  return config;
+}
+
+/// Calls `use(frame, view_index)` for `views` frames of world `seed`, each under its own
+/// domain randomisation; deterministic in seed.
+inline void renderWorldFrames(std::uint64_t seed, int views,
+                              const std::function<void(const sim::CameraFrame&, int)>& use) {
+  const sim::World world = sim::randomRampWorld(seed);
+  const auto caster = sim::makeRayCaster(sim::buildWorldMesh(world));
+  const std::vector<sim::CameraView> camera_views = sim::randomCameraViews(world, seed, views);
+  std::mt19937_64 rng(seed ^ 0xD1B54A32D192ED03ull);
+  for (std::size_t i = 0; i < camera_views.size(); ++i) {
+    sim::DomainRandomization randomization = sim::sampleDomainRandomization(rng);
+    randomization.material_seed = rng();
+    const sim::CameraFrame frame =
+        sim::renderCamera(*caster, world, camera_views[i].T_world_base,
+                          frameCamera(camera_views[i]), 0.0, rng, &randomization);
+    use(frame, static_cast<int>(i));
+  }
+}
+
+}  // namespace mlm::tools
