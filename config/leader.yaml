@@ -6,3 +6,10 @@ ramps_period_s: 5.0           # time between SurfaceRamps publications (levels r
 export_dir: ""                # the 2.5D map goes here at the end of a run (launch arg export_dir)
 max_cloud_points: 300000      # larger clouds are cut to this, with a warning (10x a VLP-16 turn)
 mapper: {}
+ramp_detector:                # the camera's ramp detector (models/ramp_detector.md)
+  model: ""                   # ONNX file; leader.launch sets models/ramp_detector.onnx; "": off
+  score_threshold: 0.5        # detections below this centre score are dropped
+  nms_iou: 0.45               # of two boxes overlapping more, the lower-scored goes
+  max_detections: 8           # per image
+ramp_match_m: 1.5             # a detection within this of a known ramp's entrance is that ramp [m]
+ramp_confirmations: 3         # detections that make a ramp new: its entrance goes out on ramp_goal

@@ -1,14 +1,17 @@
 <!-- One leader robot's pipeline, in the robot's namespace. export_dir: where the 2.5D map goes
-     at the end of a simulated run (empty: nowhere). -->
+     at the end of a simulated run (empty: nowhere). ramp_model: the camera's ramp detector
+     (empty: no detection). -->
 <launch>
   <arg name="robot" default="leader"/>
   <arg name="config" default="$(find multilevel_mapping)/config/leader.yaml"/>
   <arg name="export_dir" default=""/>
+  <arg name="ramp_model" default="$(find multilevel_mapping)/models/ramp_detector.onnx"/>
   <group ns="$(arg robot)">
     <node pkg="multilevel_mapping" type="leader_node" name="leader_node" output="screen">
       <rosparam command="load" file="$(arg config)"/>
       <param name="robot_id" value="$(arg robot)"/>
       <param name="export_dir" value="$(arg export_dir)"/>
+      <param name="ramp_detector/model" value="$(arg ramp_model)"/>
     </node>
   </group>
 </launch>

@@ -36,6 +36,8 @@ add_rostest(demo_kidnap_rooms.test
 
 # leader_node skips bad clouds with a warning naming the problem and maps on.
 add_rostest(leader_bad_input.test DEPENDENCIES leader_node)
+add_rostest(leader_bad_model.test DEPENDENCIES leader_node)
+add_rostest(ramp_goal_relay.test DEPENDENCIES base_station_node)
 
 # The follower explores a world with no route by itself (cmd_vel) and maps its floor.
 add_rostest(follower_explore.test

@@ -5,7 +5,10 @@ Feeds /leader/{points,odom,imu} and /tf_static by hand (no simulator): a cloud i
 does not know, a cloud without a z field, a cloud older than the one before, a cloud of NaNs
 only, and valid clouds in between. Each bad cloud must be acknowledged on frame_done without a
 pose (the NaN cloud: with the pose from odometry), each valid one must give a pose, and the
-node's log must name each problem.
+node's log must name each problem. Camera images of a wrong encoding or size are skipped with
+a warning too. With ~bad_model set (leader_bad_model.test), the images must get a warning that
+the ramp detector is off, naming that model file and its problem, and the clouds are mapped
+all the same.
 """
 import math
 import sys
@@ -18,7 +21,7 @@ import sensor_msgs.point_cloud2 as point_cloud2
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
-from sensor_msgs.msg import Imu, PointField
+from sensor_msgs.msg import Image, Imu, PointField
 from std_msgs.msg import Header
 from tf2_msgs.msg import TFMessage
 
@@ -59,6 +62,8 @@ class LeaderBadInput(unittest.TestCase):
         self.odom = rospy.Publisher("/%s/odom" % ROBOT, Odometry, queue_size=1000)
         self.imu = rospy.Publisher("/%s/imu" % ROBOT, Imu, queue_size=1000)
         self.tf_static = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        self.image = rospy.Publisher("/%s/camera/image_raw" % ROBOT, Image, queue_size=10)
+        self.bad_model = rospy.get_param("~bad_model", "")
 
     def on_log(self, msg):
         if msg.level >= Log.WARN:
@@ -117,6 +122,14 @@ class LeaderBadInput(unittest.TestCase):
         time.sleep(0.5)
 
         self.send(self.cloud(100.1, frame=ROBOT + "/nowhere"), expect_pose=False)
+        self.wait_for(lambda: self.image.get_num_connections() > 0, "leader_node to subscribe to images")
+        # A mono8 image, an rgb8 image with a third of its bytes, then a plain grey one.
+        for stamp_s, encoding, size in ((100.15, "mono8", 320 * 240), (100.16, "rgb8", 320 * 240),
+                                            (100.17, "rgb8", 320 * 240 * 3)):
+            image = Image(header=Header(stamp=rospy.Time.from_sec(stamp_s), frame_id=ROBOT + "/camera_optical"),
+                          height=240, width=320, encoding=encoding, step=size // 240,
+                          data=bytes([128]) * size)
+            self.image.publish(image)
         self.send(self.cloud(100.2), expect_pose=True)
         xy_only = [PointField("x", 0, PointField.FLOAT32, 1), PointField("y", 4, PointField.FLOAT32, 1)]
         self.send(self.cloud(100.3, fields=xy_only, points=[(1.0, 2.0)] * 100), expect_pose=False)
@@ -128,8 +141,14 @@ class LeaderBadInput(unittest.TestCase):
 
         time.sleep(0.5)
         log = "\n".join(self.warnings)
-        for expected in ("'%s/nowhere'" % ROBOT, "skipped", "older than the previous one",
-                         "no usable point"):
+        expected_in_log = ["'%s/nowhere'" % ROBOT, "skipped", "older than the previous one",
+                           "no usable point"]
+        if self.bad_model:
+            expected_in_log += ["the ramp detector is off (" + self.bad_model + ": the model does not "
+                                "take a 1x3x120x160 input"]
+        else:
+            expected_in_log += ["has encoding 'mono8'", "76800 bytes, step 320 for 320x240 rgb8"]
+        for expected in expected_in_log:
             self.assertIn(expected, log, "no warning naming it; the warnings:\n" + log)
 
 

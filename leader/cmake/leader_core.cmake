@@ -31,7 +31,8 @@ add_dependencies(mlm_leader_ros ${PROJECT_NAME}_generate_messages_cpp)
 mlm_target_options(mlm_leader_ros)
 
 add_executable(leader_node src/leader_node.cpp)
-target_link_libraries(leader_node PRIVATE mlm_leader_core mlm_leader_ros mlm_follower_ros)
+target_link_libraries(leader_node PRIVATE mlm_leader_core mlm_leader_ramps mlm_leader_ros
+                      mlm_follower_ros)
 mlm_target_options(leader_node)
 
 mlm_add_gtest(leader_mapper_test mlm_leader_core mlm_sim_core)

@@ -2,16 +2,21 @@
 // wheel odometry and IMU; publishes its pose, tf <robot>/map -> <robot>/odom, the edge features
 // F_L:A and their pseudo-scan, one LevelGrid (OM_A) per level, the ramps of its 2.5D map (where
 // the base station lets a robot change level), its processing times and a frame_done
-// acknowledgement per cloud for the simulator's lockstep. At the end of a simulated
+// acknowledgement per cloud for the simulator's lockstep. With a ramp detector model it also
+// detects ramps in the camera's images, measures them with the LiDAR turn of the same time,
+// publishes every detection and, for each new ramp, its entrance as a goal for the follower. At the end of a simulated
 // run (and on shutdown) it writes the 2.5D map to export_dir.
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/leader/cloud_conversions.hpp"
 #include "multilevel_mapping/leader/leader_export.hpp"
 #include "multilevel_mapping/leader/node_config.hpp"
+#include "multilevel_mapping/leader/ramp_detector.hpp"
+#include "multilevel_mapping/leader/ramp_fusion.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/EdgeFeatures.h>
 #include <multilevel_mapping/LevelGrid.h>
+#include <multilevel_mapping/RampDetections.h>
 #include <multilevel_mapping/SimStatus.h>
 #include <multilevel_mapping/SurfaceRamps.h>
 #include <multilevel_mapping/Timing.h>
@@ -20,6 +25,8 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/LaserScan.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -29,6 +36,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
+#include <map>
 #include <optional>
 
 namespace mlm::leader {
@@ -44,9 +53,27 @@ constexpr char kLevelGrid[] = "level_grid";
 constexpr char kSurfaceRamps[] = "surface_ramps";
 constexpr char kTiming[] = "timing";
 constexpr char kFrameDone[] = "frame_done";
+constexpr char kImage[] = "camera/image_raw";
+constexpr char kCameraInfo[] = "camera/camera_info";
+constexpr char kRampDetections[] = "ramp_detections";
+constexpr char kRampGoal[] = "ramp_goal";  // the entrance of each new ramp, for the follower
 }  // namespace topics
 
+geometry_msgs::Point pointMsg(const Vector3& p) {
+  geometry_msgs::Point msg;
+  msg.x = p.x();
+  msg.y = p.y();
+  msg.z = p.z();
+  return msg;
+}
+
 class LeaderNode {
+  /// One mapped LiDAR turn, kept for the camera images around it.
+  struct RecentCloud {
+    double stamp_s = 0.0;
+    Pose3 T_map_base = Pose3::Identity();
+    Points points_in_map;
+  };
  public:
   LeaderNode(ros::NodeHandle nh, ros::NodeHandle private_nh) : nh_(nh), tf_listener_(tf_buffer_) {
     ConfigReader params = ros_conversions::privateParams(private_nh);
@@ -65,6 +92,7 @@ class LeaderNode {
     odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &LeaderNode::onOdometry, this);
     imu_sub_ = nh_.subscribe(topics::kImu, 2000, &LeaderNode::onImu, this);
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &LeaderNode::onSimStatus, this);
+    startRampDetector();
   }
 
   ~LeaderNode() { exportMap(); }
@@ -139,6 +167,7 @@ class LeaderNode {
       }
       mapper_.emplace(config_.mapper);
       lidar_frame_ = frame_id;
+      T_base_lidar_ = T_base_lidar;
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(5.0, "[%s] cloud in frame '%s' skipped: no tf %s -> %s (%s); publish the "
                         "LiDAR's mount (robot_state_publisher or the simulator)",
@@ -159,6 +188,7 @@ class LeaderNode {
       scan_timings_ms_.push_back(result.times_ms.scan + result.times_ms.grid);
       odometry_timings_ms_.push_back(result.times_ms.odometry);
       publishPose(result, input, stamp);
+      rememberCloud(input, result.T_map_base);
       scan_pub_.publish(toLaserScanMsg(result.features.pseudo_scan, lidar_frame_));
       features_pub_.publish(toEdgeFeaturesMsg(result.features, input.cloud.stamp_s, lidar_frame_));
       if (result.level.new_level) {
@@ -176,6 +206,241 @@ class LeaderNode {
                         "(is %s published?)", config_.robot_id.c_str(), reported_dropped_,
                         odom_sub_.getTopic().c_str());
     }
+  }
+
+  /// Loads the detector; a model that does not load turns detection off, never the node.
+  void startRampDetector() {
+    ramps_ = RampTracker(config_.ramp_match_m, config_.ramp_confirmations);
+    if (config_.ramp_detector.model_path.empty()) {
+      ROS_INFO("[%s] no ramp_detector/model: no ramp detection", config_.robot_id.c_str());
+      return;
+    }
+    // The images are subscribed to either way, so that one arriving for a detector that is off
+    // says why it is not searched.
+    image_sub_ = nh_.subscribe(topics::kImage, 10, &LeaderNode::onImage, this);
+    try {
+      detector_.emplace(config_.ramp_detector);
+    } catch (const InputError& e) {
+      detector_error_ = e.what();
+      ROS_ERROR("[%s] ramp detector off: %s; mapping goes on without ramp detections",
+                config_.robot_id.c_str(), e.what());
+      return;
+    }
+    ROS_INFO("[%s] ramp detector %s loaded", config_.robot_id.c_str(),
+             config_.ramp_detector.model_path.c_str());
+    detections_pub_ = nh_.advertise<multilevel_mapping::RampDetections>(topics::kRampDetections, 20);
+    ramp_goal_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(topics::kRampGoal, 10, true);
+    info_sub_ = nh_.subscribe(topics::kCameraInfo, 1, &LeaderNode::onCameraInfo, this);
+  }
+
+  void onCameraInfo(const sensor_msgs::CameraInfo::ConstPtr& msg) {
+    if (msg->width == 0 || msg->height == 0 || !(msg->K[0] > 0.0) || !(msg->K[4] > 0.0)) {
+      ROS_WARN_THROTTLE(5.0, "[%s] camera_info on %s has no intrinsics (%ux%u, fx %.1f, fy %.1f): "
+                        "ramps are detected but not measured", config_.robot_id.c_str(),
+                        info_sub_.getTopic().c_str(), msg->width, msg->height, msg->K[0], msg->K[4]);
+      return;
+    }
+    camera_ = PinholeCamera{static_cast<int>(msg->width), static_cast<int>(msg->height),
+                            msg->K[0], msg->K[4], msg->K[2], msg->K[5]};
+  }
+
+  void onImage(const sensor_msgs::Image::ConstPtr& msg) {
+    if (!detector_) {
+      ROS_WARN_THROTTLE(10.0, "[%s] images on %s are not searched for ramps: the ramp detector is "
+                        "off (%s)", config_.robot_id.c_str(), image_sub_.getTopic().c_str(),
+                        detector_error_.c_str());
+      return;
+    }
+    pending_images_.push_back(msg);
+    if (pending_images_.size() > kMaxPendingImages) {
+      ROS_WARN_THROTTLE(5.0, "[%s] image at %.3f s not detected: no LiDAR turn came for it",
+                        config_.robot_id.c_str(), pending_images_.front()->header.stamp.toSec());
+      pending_images_.pop_front();
+    }
+    detectPendingImages();
+  }
+
+  /// Each waiting image, once a LiDAR turn at or after its stamp is mapped (or when the turns
+  /// stopped coming), with the turn nearest to it in time.
+  void detectPendingImages() {
+    while (!pending_images_.empty()) {
+      const sensor_msgs::Image& image = *pending_images_.front();
+      const double stamp = image.header.stamp.toSec();
+      const bool turn_after = !recent_clouds_.empty() && recent_clouds_.back().stamp_s >= stamp - 1e-6;
+      if (!turn_after && pending_images_.size() < kMaxPendingImages) return;
+      const RecentCloud* nearest = nullptr;
+      for (const RecentCloud& cloud : recent_clouds_) {
+        if (!nearest || std::abs(cloud.stamp_s - stamp) < std::abs(nearest->stamp_s - stamp)) {
+          nearest = &cloud;
+        }
+      }
+      if (nearest && std::abs(nearest->stamp_s - stamp) > kMaxImageCloudGapS) nearest = nullptr;
+      detectRamps(image, nearest);
+      pending_images_.pop_front();
+    }
+  }
+
+  /// The image as contiguous RGB bytes; nullopt (with a warning) for an encoding we cannot read.
+  std::optional<std::vector<std::uint8_t>> rgbOf(const sensor_msgs::Image& image) {
+    const bool bgr = image.encoding == "bgr8";
+    if (image.encoding != "rgb8" && !bgr) {
+      ROS_WARN_THROTTLE(5.0, "[%s] image at %.3f s on %s has encoding '%s': the ramp detector "
+                        "takes rgb8 or bgr8; skipped", config_.robot_id.c_str(),
+                        image.header.stamp.toSec(), image_sub_.getTopic().c_str(),
+                        image.encoding.c_str());
+      return std::nullopt;
+    }
+    const std::size_t row = static_cast<std::size_t>(image.width) * 3;
+    if (image.step < row || image.data.size() < static_cast<std::size_t>(image.step) * image.height) {
+      ROS_WARN_THROTTLE(5.0, "[%s] image at %.3f s on %s: %zu bytes, step %u for %ux%u %s: "
+                        "skipped", config_.robot_id.c_str(), image.header.stamp.toSec(),
+                        image_sub_.getTopic().c_str(), image.data.size(), image.step, image.width,
+                        image.height, image.encoding.c_str());
+      return std::nullopt;
+    }
+    std::vector<std::uint8_t> rgb(row * image.height);
+    for (std::size_t y = 0; y < image.height; ++y) {
+      const std::uint8_t* in = image.data.data() + y * image.step;
+      std::uint8_t* out = rgb.data() + y * row;
+      for (std::size_t x = 0; x < image.width; ++x) {
+        out[3 * x] = in[3 * x + (bgr ? 2 : 0)];
+        out[3 * x + 1] = in[3 * x + 1];
+        out[3 * x + 2] = in[3 * x + (bgr ? 0 : 2)];
+      }
+    }
+    return rgb;
+  }
+
+  std::optional<Pose3> opticalInBase(const std::string& frame_id) {
+    if (const auto it = optical_in_base_.find(frame_id); it != optical_in_base_.end()) return it->second;
+    try {
+      const geometry_msgs::TransformStamped T = tf_buffer_.lookupTransform(
+          config_.base_frame, frame_id, ros::Time(0), ros::Duration(0.2));
+      geometry_msgs::Pose pose;
+      pose.position.x = T.transform.translation.x;
+      pose.position.y = T.transform.translation.y;
+      pose.position.z = T.transform.translation.z;
+      pose.orientation = T.transform.rotation;
+      return optical_in_base_[frame_id] = ros_conversions::fromPoseMsg(pose);
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(5.0, "[%s] no tf %s -> %s (%s): ramps are detected but not measured",
+                        config_.robot_id.c_str(), config_.base_frame.c_str(), frame_id.c_str(),
+                        e.what());
+      return std::nullopt;
+    }
+  }
+
+  /// The leader's level whose height is within 0.25 m of `z`, or -1.
+  int levelAtHeight(double z) const {
+    for (const SurfaceLevel& level : mapper_->surfaceMap().levels()) {
+      if (std::abs(level.height_m - z) < 0.25) return level.id;
+    }
+    return -1;
+  }
+
+  void detectRamps(const sensor_msgs::Image& image, const RecentCloud* cloud) {
+    const std::optional<std::vector<std::uint8_t>> rgb = rgbOf(image);
+    if (!rgb) return;
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<RampDetection> found;
+    try {
+      found = detector_->detect({static_cast<int>(image.width), static_cast<int>(image.height),
+                                 rgb->data(), rgb->size()}, image_sub_.getTopic());
+    } catch (const InputError& e) {
+      ROS_WARN_THROTTLE(5.0, "[%s] image at %.3f s skipped: %s", config_.robot_id.c_str(),
+                        image.header.stamp.toSec(), e.what());
+      return;
+    }
+    multilevel_mapping::RampDetections msg;
+    msg.header.stamp = image.header.stamp;
+    msg.header.frame_id = config_.map_frame;
+    msg.image_frame = image.header.frame_id;
+    std::string unmeasured;
+    std::optional<Pose3> T_base_optical;
+    if (!camera_) unmeasured = "no camera_info yet";
+    else if (!cloud) unmeasured = "no LiDAR turn within 0.15 s of the image";
+    else if (!(T_base_optical = opticalInBase(image.header.frame_id))) unmeasured = "no tf to the camera";
+    // The floor under the robot (none while it is tilted, on a ramp) and its map's levels.
+    KnownFloors floors;
+    if (cloud && std::abs(rollPitchYawOf(cloud->T_map_base).y()) < kLevelPitchRad) {
+      floors.under_robot = cloud->T_map_base.translation().z();
+    }
+    for (const SurfaceLevel& level : mapper_->surfaceMap().levels()) {
+      floors.levels.push_back(level.height_m);
+    }
+    for (const RampDetection& detection : found) {
+      multilevel_mapping::RampDetection d;
+      d.x_min = static_cast<float>(detection.x_min);
+      d.y_min = static_cast<float>(detection.y_min);
+      d.x_max = static_cast<float>(detection.x_max);
+      d.y_max = static_cast<float>(detection.y_max);
+      d.score = static_cast<float>(detection.score);
+      d.ramp_id = -1;
+      d.from_level = d.to_level = -1;
+      if (!unmeasured.empty()) {
+        d.rejection = unmeasured;
+        msg.detections.push_back(d);
+        continue;
+      }
+      const RampFusionResult fused =
+          fuseRampDetection(detection, *camera_, cloud->T_map_base * *T_base_optical,
+                            cloud->points_in_map, floors, {});
+      d.accepted = fused.accepted;
+      d.rejection = fused.rejection;
+      if (fused.accepted) describeRamp(fused.ramp, image.header.stamp, d);
+      msg.detections.push_back(d);
+    }
+    detector_timings_ms_.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    if (detector_timings_ms_.size() >= 20) publishTiming("leader_ramp_detector", detector_timings_ms_);
+    detections_pub_.publish(msg);
+  }
+
+  /// Fills the geometry of an accepted detection and gives it to the ramp tracker; the entrance
+  /// of a ramp confirmed by it goes out as the follower's goal.
+  void describeRamp(const FusedRamp& ramp, const ros::Time& stamp,
+                    multilevel_mapping::RampDetection& d) {
+    d.slope_deg = static_cast<float>(ramp.slope_rad * 180.0 / M_PI);
+    d.width_m = static_cast<float>(ramp.width_m);
+    d.foot = pointMsg(ramp.foot);
+    d.top = pointMsg(ramp.top);
+    const Pose2 entrance = ramp.entrance();
+    d.entrance = ros_conversions::toPoseMsg(
+        makePose3(Vector3(entrance.translation().x(), entrance.translation().y(),
+                          ramp.entrance_at_top ? ramp.top.z() : ramp.foot.z()),
+                  0.0, 0.0, yawOf(entrance)));
+    d.from_level = levelAtHeight(ramp.foot.z());
+    d.to_level = levelAtHeight(ramp.top.z());
+    const RampTracker::Update update = ramps_.add(ramp);
+    d.ramp_id = update.id;
+    d.new_ramp = update.confirmed_now;
+    if (!update.confirmed_now) return;
+    const FusedRamp& estimate = ramps_.ramps()[static_cast<std::size_t>(update.id)].estimate;
+    const Vector2 at = update.entrance.translation();
+    const double z = ramp.entrance_at_top ? estimate.top.z() : estimate.foot.z();
+    ROS_INFO("[%s] new ramp %d: entrance at its %s (%.2f, %.2f, %.2f), slope %.1f deg, %.2f m "
+             "wide seen", config_.robot_id.c_str(), update.id, ramp.entrance_at_top ? "top" : "foot",
+             at.x(), at.y(), z, estimate.slope_rad * 180.0 / M_PI, estimate.width_m);
+    geometry_msgs::PoseStamped goal;
+    goal.header.stamp = stamp;
+    goal.header.frame_id = config_.map_frame;
+    goal.pose = ros_conversions::toPoseMsg(
+        makePose3(Vector3(at.x(), at.y(), z), 0.0, 0.0, yawOf(update.entrance)));
+    ramp_goal_pub_.publish(goal);
+  }
+
+  /// The turn's points in the map frame, for measuring the ramps of the images around it.
+  void rememberCloud(const SyncedCloud& input, const Pose3& T_map_base) {
+    if (!detector_) return;
+    RecentCloud cloud{input.cloud.stamp_s, T_map_base, {}};
+    const Eigen::Isometry3f T_map_lidar = (T_map_base * T_base_lidar_).cast<float>();
+    cloud.points_in_map.reserve(input.cloud.points_in_lidar.size());
+    for (const Eigen::Vector3f& p : input.cloud.points_in_lidar) {
+      if (p.allFinite()) cloud.points_in_map.push_back(T_map_lidar * p);
+    }
+    recent_clouds_.push_back(std::move(cloud));
+    if (recent_clouds_.size() > 4) recent_clouds_.pop_front();
+    detectPendingImages();
   }
 
   void warnAbout(const LeaderScanResult& result, const SyncedCloud& input) {
@@ -295,10 +560,23 @@ class LeaderNode {
     }
   }
 
+  static constexpr std::size_t kMaxPendingImages = 8;
+  static constexpr double kMaxImageCloudGapS = 0.15;
+  static constexpr double kLevelPitchRad = 2.0 * M_PI / 180.0;  // flatter: standing on a floor
+
   ros::NodeHandle nh_;
   LeaderNodeConfig config_;
   std::optional<LeaderMapper> mapper_;  // once the LiDAR mount is known
   std::string lidar_frame_;
+  Pose3 T_base_lidar_ = Pose3::Identity();
+  std::optional<RampDetector> detector_;  // when its model loaded
+  std::string detector_error_;            // why it did not
+  std::optional<PinholeCamera> camera_;   // from camera_info
+  std::map<std::string, Pose3> optical_in_base_;
+  std::deque<RecentCloud> recent_clouds_;
+  std::deque<sensor_msgs::Image::ConstPtr> pending_images_;
+  RampTracker ramps_;                     // set up with the config in startRampDetector
+  std::vector<double> detector_timings_ms_;
   CloudSynchronizer sync_;
   follower::GyroYawIntegrator gyro_yaw_;
   std::optional<ros::Time> final_stamp_;
@@ -316,7 +594,8 @@ class LeaderNode {
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   ros::Publisher pose_pub_, scan_pub_, features_pub_, grid_pub_, ramps_pub_, timing_pub_, done_pub_;
-  ros::Subscriber points_sub_, odom_sub_, imu_sub_, status_sub_;
+  ros::Publisher detections_pub_, ramp_goal_pub_;
+  ros::Subscriber points_sub_, odom_sub_, imu_sub_, status_sub_, image_sub_, info_sub_;
 };
 
 }  // namespace mlm::leader

@@ -1,6 +1,17 @@
 #include "multilevel_mapping/leader/node_config.hpp"
 
 namespace mlm::leader {
+namespace {
+
+void loadRampDetectorConfig(ConfigReader& reader, RampDetectorConfig& config) {
+  reader.get("model", config.model_path);
+  reader.get("score_threshold", config.score_threshold);
+  reader.get("nms_iou", config.nms_iou);
+  reader.get("max_detections", config.max_detections);
+  reader.rejectUnknownKeys();
+}
+
+}  // namespace
 
 void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot_id,
                           LeaderNodeConfig& config) {
@@ -18,9 +29,14 @@ void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot
   reader.get("export_dir", config.export_dir);
   reader.get("max_cloud_points", config.max_cloud_points);
   reader.getSection("mapper", config.mapper, loadLeaderMapperConfig);
+  reader.getSection("ramp_detector", config.ramp_detector, loadRampDetectorConfig);
+  reader.get("ramp_match_m", config.ramp_match_m);
+  reader.get("ramp_confirmations", config.ramp_confirmations);
   reader.rejectUnknownKeys();
   if (!(config.publish_period_s > 0.0)) reader.fail("publish_period_s", "must be positive");
   if (!(config.ramps_period_s > 0.0)) reader.fail("ramps_period_s", "must be positive");
+  if (!(config.ramp_match_m > 0.0)) reader.fail("ramp_match_m", "must be positive");
+  if (config.ramp_confirmations < 1) reader.fail("ramp_confirmations", "must be at least 1");
   if (config.max_cloud_points < 1) reader.fail("max_cloud_points", "must be at least 1");
   config.mapper.preprocess.max_points = config.max_cloud_points;
 }

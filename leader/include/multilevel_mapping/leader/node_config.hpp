@@ -4,6 +4,8 @@
 
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/leader/leader_mapper.hpp"
+#include "multilevel_mapping/leader/ramp_detector.hpp"
+#include "multilevel_mapping/leader/ramp_fusion.hpp"
 
 #include <string>
 
@@ -25,9 +27,18 @@ struct LeaderNodeConfig {
   /// turn is 288,000.
   int max_cloud_points = 300000;
   LeaderMapperConfig mapper;
+  /// The camera's ramp detector (section `ramp_detector`: model, score_threshold, nms_iou,
+  /// max_detections). An empty model turns it off; a model that fails to load turns it off
+  /// with an error in the log, and the node maps on.
+  RampDetectorConfig ramp_detector;
+  /// A ramp detected again within this of a known ramp's entrance is that ramp [m].
+  double ramp_match_m = 1.5;
+  /// A ramp is new (its entrance sent as the follower's goal) at this many detections.
+  int ramp_confirmations = 3;
 };
 
-/// Reads the keys above (section `mapper` as loadLeaderMapperConfig); throws InputError on an
+/// Reads the keys above (section `mapper` as loadLeaderMapperConfig; the ramp detector's
+/// values are checked when the model loads); throws InputError on an
 /// unknown key or a bad value. `default_robot_id` names the robot when the file does not.
 void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot_id,
                           LeaderNodeConfig& config);
