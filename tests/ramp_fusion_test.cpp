@@ -165,6 +165,23 @@ TEST(RampTracker, ConfirmsARampAtItsThirdEntranceOnAFloorAndKeepsRampsApart) {
   EXPECT_EQ(ramp.sightings.size(), 5u);
 }
 
+// Seen from its top, the far half; seen from its foot later, the near half: one ramp.
+TEST(RampTracker, JoinsTheTwoEndsOfARamp) {
+  RampTracker tracker(1.5, 3);
+  FusedRamp from_above = sighting(34.0, 11.8, M_PI / 2, false);
+  from_above.top = Vector3(34.0, 14.0, 1.2);
+  FusedRamp from_below = sighting(34.0, 7.2, M_PI / 2);
+  from_below.top = Vector3(34.0, 8.9, 0.3);
+  EXPECT_EQ(tracker.add(from_above).id, 0);
+  EXPECT_EQ(tracker.add(from_below).id, 0);
+  // Beside it, or in line but heading the other way, or 4 m on: other ramps.
+  EXPECT_EQ(tracker.add(sighting(36.0, 9.0, M_PI / 2)).id, 1);
+  EXPECT_EQ(tracker.add(sighting(34.0, 3.0, -M_PI / 2)).id, 2);
+  FusedRamp far_on = sighting(34.0, 18.0, M_PI / 2);
+  far_on.top = Vector3(34.0, 20.0, 0.5);
+  EXPECT_EQ(tracker.add(far_on).id, 3);
+}
+
 // Seen from its top, a ramp is entered at the top, heading down it.
 TEST(RampTracker, EntersARampSeenFromAboveAtItsTop) {
   RampTracker tracker(1.5, 1);

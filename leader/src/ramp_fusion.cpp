@@ -304,6 +304,8 @@ double distanceToSegment(const Vector2& p, const Vector2& a, const Vector2& b) {
 
 }  // namespace
 
+constexpr double kMaxCollinearGapM = 3.0;
+
 RampTracker::RampTracker(double match_m, int confirmations)
     : match_m_(match_m), confirmations_(std::max(1, confirmations)) {}
 
@@ -314,8 +316,16 @@ RampTracker::Update RampTracker::add(const FusedRamp& sighting) {
     const double turn = std::remainder(sighting.yaw_rad - ramp.estimate.yaw_rad, 2.0 * M_PI);
     if (std::abs(turn) > 30.0 * M_PI / 180.0) continue;
     const Vector2 a = ramp.estimate.foot.head<2>(), b = ramp.estimate.top.head<2>();
-    const double d = std::min(distanceToSegment(sighting.foot.head<2>(), a, b),
-                              distanceToSegment(sighting.top.head<2>(), a, b));
+    double d = std::min(distanceToSegment(sighting.foot.head<2>(), a, b),
+                        distanceToSegment(sighting.top.head<2>(), a, b));
+    // Seen from its two ends, a ramp gives two stretches of one line that need not overlap.
+    const Vector2 dir(std::cos(ramp.estimate.yaw_rad), std::sin(ramp.estimate.yaw_rad));
+    const Vector2 normal(-dir.y(), dir.x());
+    const double lateral = std::max(std::abs((sighting.foot.head<2>() - a).dot(normal)),
+                                    std::abs((sighting.top.head<2>() - a).dot(normal)));
+    const double gap = std::max({0.0, (sighting.foot.head<2>() - b).dot(dir),
+                                 (a - sighting.top.head<2>()).dot(dir)});
+    if (lateral < 0.5 * match_m_ && gap < kMaxCollinearGapM) d = std::min(d, lateral);
     if (d < best) {
       best = d;
       match = &ramp;

@@ -93,9 +93,10 @@ RampFusionResult fuseRampDetection(const RampDetection& detection, const Pinhole
                                    const std::vector<Eigen::Vector3f>& points_in_map,
                                    const KnownFloors& floors, const RampFusionConfig& config);
 
-/// The ramps seen so far. A sighting one of whose ends lies within `match_m` (in x-y) of a
-/// ramp's estimated centre line, heading within 30 deg of it, is that ramp; else it starts a new
-/// one. A ramp is confirmed at its `confirmations`-th sighting whose entrance lies on a known
+/// The ramps seen so far. A sighting heading within 30 deg of a ramp is that ramp when one of
+/// its ends lies within `match_m` (in x-y) of the ramp's estimated centre line, or when it lies
+/// on the line's extension (both ends within match_m / 2 of it, at most 3 m beyond the ramp's
+/// ends: a ramp seen from its foot and from its top); else it starts a new one. A ramp is confirmed at its `confirmations`-th sighting whose entrance lies on a known
 /// floor: only then is it worth sending a robot to. Its estimate is the per-coordinate median of
 /// its sightings' feet (of those on a known floor, when there are such) and tops (likewise),
 /// the median slope and width, and the mean heading.
