@@ -32,29 +32,15 @@ struct Options {
 Options parse(int argc, char** argv) {
   Options options;
   bool have_seed = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw InputError(arg + ": needs a value");
-      return argv[++i];
-    };
-    try {
-      if (arg == "--out") {
-        options.out = value();
-      } else if (arg == "--first-seed") {
-        options.first_seed = std::stoull(value());
-        have_seed = true;
-      } else if (arg == "--worlds") {
-        options.worlds = std::stoi(value());
-      } else if (arg == "--views") {
-        options.views = std::stoi(value());
-      } else {
-        throw InputError(arg + ": unknown option");
-      }
-    } catch (const std::logic_error&) {
-      throw InputError(arg + ": not a number");
-    }
-  }
+  tools::parseOptions(argc, argv,
+                      {{"--out", [&](const std::string& v) { options.out = v; }},
+                       {"--first-seed",
+                        [&](const std::string& v) {
+                          options.first_seed = std::stoull(v);
+                          have_seed = true;
+                        }},
+                       {"--worlds", [&](const std::string& v) { options.worlds = std::stoi(v); }},
+                       {"--views", [&](const std::string& v) { options.views = std::stoi(v); }}});
   if (options.out.empty() || !have_seed || options.worlds < 1 || options.views < 1) {
     throw InputError("usage: mlm_ramp_dataset --out DIR --first-seed S --worlds N [--views V]");
   }

@@ -57,35 +57,19 @@ struct Options {
 Options parse(int argc, char** argv) {
   Options options;
   bool have_seed = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw InputError(arg + ": needs a value");
-      return argv[++i];
-    };
-    try {
-      if (arg == "--model") {
-        options.model = value();
-      } else if (arg == "--world") {
-        options.world = value();
-      } else if (arg == "--first-seed") {
-        options.first_seed = std::stoull(value());
-        have_seed = true;
-      } else if (arg == "--worlds") {
-        options.worlds = std::stoi(value());
-      } else if (arg == "--views") {
-        options.views = std::stoi(value());
-      } else if (arg == "--verbose") {
-        options.verbose = true;
-      } else if (arg == "--threshold") {
-        options.threshold = std::stod(value());
-      } else {
-        throw InputError(arg + ": unknown option");
-      }
-    } catch (const std::logic_error&) {
-      throw InputError(arg + ": not a number");
-    }
-  }
+  tools::parseOptions(
+      argc, argv,
+      {{"--model", [&](const std::string& v) { options.model = v; }},
+       {"--world", [&](const std::string& v) { options.world = v; }},
+       {"--first-seed",
+        [&](const std::string& v) {
+          options.first_seed = std::stoull(v);
+          have_seed = true;
+        }},
+       {"--worlds", [&](const std::string& v) { options.worlds = std::stoi(v); }},
+       {"--views", [&](const std::string& v) { options.views = std::stoi(v); }},
+       {"--threshold", [&](const std::string& v) { options.threshold = std::stod(v); }}},
+      {{"--verbose", [&] { options.verbose = true; }}});
   const bool random_worlds = have_seed && options.worlds >= 1 && options.views >= 1;
   if (options.model.empty() || (options.world.empty() && !random_worlds)) {
     throw InputError(

@@ -8,10 +8,15 @@
 #include "multilevel_mapping/sim/random_world.hpp"
 #include "multilevel_mapping/sim/ray_caster.hpp"
 
+#include "multilevel_mapping/common/errors.hpp"
+
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 namespace mlm::tools {
 
@@ -25,6 +30,29 @@ inline bool scoredBox(const sim::RampBox& box) {
   return box.visible_pixels >= kMinScoredRampPixels &&
          box.x_max - box.x_min + 1 >= kMinScoredBoxSidePx &&
          box.y_max - box.y_min + 1 >= kMinScoredBoxSidePx;
+}
+
+/// Reads `--name value` options into their `values` handlers and `--name` ones into `flags`.
+/// Throws InputError on an unknown option, a missing value, or a value a handler could not
+/// read as a number (std::logic_error from std::stoi and its kin).
+inline void parseOptions(int argc, char** argv,
+                         const std::map<std::string, std::function<void(const std::string&)>>& values,
+                         const std::map<std::string, std::function<void()>>& flags = {}) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (const auto flag = flags.find(arg); flag != flags.end()) {
+      flag->second();
+      continue;
+    }
+    const auto handler = values.find(arg);
+    if (handler == values.end()) throw InputError(arg + ": unknown option");
+    if (i + 1 >= argc) throw InputError(arg + ": needs a value");
+    try {
+      handler->second(argv[++i]);
+    } catch (const std::logic_error&) {
+      throw InputError(arg + ": not a number: " + argv[i]);
+    }
+  }
 }
 
 /// The leader's camera (config/sim.yaml) at a view's mount.

@@ -59,6 +59,15 @@ constexpr char kRampDetections[] = "ramp_detections";
 constexpr char kRampGoal[] = "ramp_goal";  // the entrance of each new ramp, for the follower
 }  // namespace topics
 
+Pose3 poseOf(const geometry_msgs::TransformStamped& T) {
+  geometry_msgs::Pose pose;
+  pose.position.x = T.transform.translation.x;
+  pose.position.y = T.transform.translation.y;
+  pose.position.z = T.transform.translation.z;
+  pose.orientation = T.transform.rotation;
+  return ros_conversions::fromPoseMsg(pose);
+}
+
 geometry_msgs::Point pointMsg(const Vector3& p) {
   geometry_msgs::Point msg;
   msg.x = p.x();
@@ -152,14 +161,8 @@ class LeaderNode {
       return false;
     }
     try {
-      const geometry_msgs::TransformStamped T = tf_buffer_.lookupTransform(
-          config_.base_frame, frame_id, ros::Time(0), ros::Duration(0.5));
-      geometry_msgs::Pose pose;
-      pose.position.x = T.transform.translation.x;
-      pose.position.y = T.transform.translation.y;
-      pose.position.z = T.transform.translation.z;
-      pose.orientation = T.transform.rotation;
-      const Pose3 T_base_lidar = ros_conversions::fromPoseMsg(pose);
+      const Pose3 T_base_lidar = poseOf(tf_buffer_.lookupTransform(
+          config_.base_frame, frame_id, ros::Time(0), ros::Duration(0.5)));
       const Vector3 rpy = rollPitchYawOf(T_base_lidar);
       for (int i = 0; i < 3; ++i) {
         config_.mapper.odometry.lidar_xyz_in_base_m[static_cast<std::size_t>(i)] = T_base_lidar.translation()[i];
@@ -314,14 +317,8 @@ class LeaderNode {
   std::optional<Pose3> opticalInBase(const std::string& frame_id) {
     if (const auto it = optical_in_base_.find(frame_id); it != optical_in_base_.end()) return it->second;
     try {
-      const geometry_msgs::TransformStamped T = tf_buffer_.lookupTransform(
-          config_.base_frame, frame_id, ros::Time(0), ros::Duration(0.2));
-      geometry_msgs::Pose pose;
-      pose.position.x = T.transform.translation.x;
-      pose.position.y = T.transform.translation.y;
-      pose.position.z = T.transform.translation.z;
-      pose.orientation = T.transform.rotation;
-      return optical_in_base_[frame_id] = ros_conversions::fromPoseMsg(pose);
+      return optical_in_base_[frame_id] = poseOf(tf_buffer_.lookupTransform(
+                 config_.base_frame, frame_id, ros::Time(0), ros::Duration(0.2)));
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(5.0, "[%s] no tf %s -> %s (%s): ramps are detected but not measured",
                         config_.robot_id.c_str(), config_.base_frame.c_str(), frame_id.c_str(),
