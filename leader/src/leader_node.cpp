@@ -4,8 +4,8 @@
 // the base station lets a robot change level), its processing times and a frame_done
 // acknowledgement per cloud for the simulator's lockstep. With a ramp detector model it also
 // detects ramps in the camera's images, measures them with the LiDAR turn of the same time,
-// publishes every detection and, for each new ramp, its entrance as a goal for the follower. At the end of a simulated
-// run (and on shutdown) it writes the 2.5D map to export_dir.
+// publishes every detection and, for each new ramp, its entrance as a goal for the follower.
+// At the end of a simulated run (and on shutdown) it writes the 2.5D map to export_dir.
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/leader/cloud_conversions.hpp"
 #include "multilevel_mapping/leader/leader_export.hpp"
@@ -362,8 +362,10 @@ class LeaderNode {
     if (cloud && std::abs(rollPitchYawOf(cloud->T_map_base).y()) < kLevelPitchRad) {
       floors.under_robot = cloud->T_map_base.translation().z();
     }
-    for (const SurfaceLevel& level : mapper_->surfaceMap().levels()) {
-      floors.levels.push_back(level.height_m);
+    if (mapper_) {  // images that came before the first turn have no map yet
+      for (const SurfaceLevel& level : mapper_->surfaceMap().levels()) {
+        floors.levels.push_back(level.height_m);
+      }
     }
     for (const RampDetection& detection : found) {
       multilevel_mapping::RampDetection d;

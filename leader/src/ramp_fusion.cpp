@@ -150,19 +150,15 @@ RampFusionResult fuseRampDetection(const RampDetection& detection, const Pinhole
                        " in the box (best " + std::to_string(best_count) + ")";
     return result;
   }
-  // The floors along the foot and top edges fit the plane too, in strips some
-  // inlier_distance / tan(slope) wide: the width is taken away from them, and putting the ends on
-  // the floors' heights undoes the strips' reach.
-  const auto onPlane = [&](const Plane& plane, const Vector3& p) {
-    return plane.distance(p) < config.inlier_distance_m;
-  };
-  // Two rounds of least squares on the inliers, then the final inliers.
+  // Two rounds of least squares on the inliers, then the final inliers. The floors along the
+  // foot and top edges fit the plane too, in strips some inlier_distance / tan(slope) wide: the
+  // width is taken away from them, and putting the ends on the floors' heights undoes their reach.
   Plane plane = *best;
   std::vector<Vector3> inliers;
   for (int round = 0; round < 3; ++round) {
     inliers.clear();
     for (const Vector3& p : in_box) {
-      if (onPlane(plane, p)) inliers.push_back(p);
+      if (plane.distance(p) < config.inlier_distance_m) inliers.push_back(p);
     }
     if (static_cast<int>(inliers.size()) < config.min_inliers) break;
     if (round < 2) plane = fitPlane(inliers);
@@ -253,12 +249,6 @@ RampFusionResult fuseRampDetection(const RampDetection& detection, const Pinhole
 
 namespace {
 
-double medianOf(std::vector<double> values) {
-  const std::size_t k = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return values[k];
-}
-
 // Per-coordinate medians of the ends that lay on a known floor (of all, when none did).
 Vector3 medianEnd(const std::vector<FusedRamp>& sightings, bool top) {
   std::vector<const FusedRamp*> on_floor;
@@ -272,7 +262,7 @@ Vector3 medianEnd(const std::vector<FusedRamp>& sightings, bool top) {
   for (int axis = 0; axis < 3; ++axis) {
     std::vector<double> values;
     for (const FusedRamp* s : on_floor) values.push_back(top ? s->top[axis] : s->foot[axis]);
-    end[axis] = medianOf(values);
+    end[axis] = quantile(values, 0.5);
   }
   return end;
 }
@@ -290,8 +280,8 @@ FusedRamp estimateOf(const std::vector<FusedRamp>& sightings) {
     estimate.foot_on_floor = estimate.foot_on_floor || s.foot_on_floor;
     estimate.top_on_floor = estimate.top_on_floor || s.top_on_floor;
   }
-  estimate.slope_rad = medianOf(slopes);
-  estimate.width_m = medianOf(widths);
+  estimate.slope_rad = quantile(slopes, 0.5);
+  estimate.width_m = quantile(widths, 0.5);
   estimate.yaw_rad = std::atan2(heading.y(), heading.x());
   return estimate;
 }
