@@ -8,7 +8,7 @@ max_cloud_points: 300000      # larger clouds are cut to this, with a warning (1
 mapper: {}
 ramp_detector:                # the camera's ramp detector (models/ramp_detector.md)
   model: ""                   # ONNX file; leader.launch sets models/ramp_detector.onnx; "": off
-  score_threshold: 0.5        # detections below this centre score are dropped
+  score_threshold: 0.55       # detections below this centre score are dropped (chosen on validation)
   nms_iou: 0.45               # of two boxes overlapping more, the lower-scored goes
   max_detections: 8           # per image
 ramp_match_m: 1.5             # a detection within this of a known ramp's entrance is that ramp [m]

@@ -6,7 +6,7 @@
 #      writes models/ramp_detector.onnx, its OpenCV check files and ramp_detector_training.json;
 #   3. scores it through OpenCV on the held-out test worlds (200000-200099) and on the
 #      four_ramps leader route: models/ramp_detector_eval.json.
-# EPOCHS=14 by default. About 25 min on the 2-core development machine.
+# EPOCHS=28 by default. About 45 min on the 2-core development machine.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 "${MLM_ROOT}/scripts/install_deps.sh" --model
@@ -16,5 +16,5 @@ rm -rf "${data}"
 "${bin}/mlm_ramp_dataset" --out "${data}/train" --first-seed 0 --worlds 3000 --views 8
 "${bin}/mlm_ramp_dataset" --out "${data}/val" --first-seed 100000 --worlds 50 --views 16
 /usr/bin/python3 "${MLM_ROOT}/models/train_ramp_detector.py" --train "${data}/train" \
-  --val "${data}/val" --out "${MLM_ROOT}/models" --epochs "${EPOCHS:-14}"
+  --val "${data}/val" --out "${MLM_ROOT}/models" --epochs "${EPOCHS:-28}"
 "${MLM_ROOT}/scripts/eval_ramp_detector.sh" "${MLM_ROOT}/models/ramp_detector_eval.json"

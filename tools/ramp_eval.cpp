@@ -6,7 +6,7 @@
 //                        over the scored boxes; "difficult" boxes (ramp_frames.hpp) are
 //                        neither misses nor false detections
 //   at_threshold         precision, recall and false detections at the operating threshold T
-//                        (default: the detector's 0.5)
+//                        (default: the detector's 0.55)
 //   false_per_100_no_ramp  detections at T per 100 frames that show no ramp at all
 //   detect_ms_median     per 320 x 240 frame, decoding and NMS included
 //   mlm_ramp_eval --model FILE --world NAME|FILE [--verbose]
@@ -50,7 +50,7 @@ struct Options {
   std::uint64_t first_seed = 0;
   int worlds = 0;
   int views = 16;
-  double threshold = 0.5;
+  double threshold = 0.55;
   bool verbose = false;  ///< --world: every fusion to stderr
 };
 

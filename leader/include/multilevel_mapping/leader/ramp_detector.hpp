@@ -37,7 +37,9 @@ std::vector<std::uint8_t> detectorInput(const RgbImageView& image, const std::st
 
 struct RampDetectorConfig {
   std::string model_path;        ///< the ONNX file (models/ramp_detector.onnx)
-  double score_threshold = 0.5;  ///< a centre score below this is no detection, in (0, 1)
+  /// A centre score below this is no detection, in (0, 1). 0.55 holds false detections to 0.25
+  /// per 100 ramp-free frames of the validation worlds (models/ramp_detector.md).
+  double score_threshold = 0.55;
   double nms_iou = 0.45;         ///< of two boxes overlapping more than this, the lower goes
   int max_detections = 8;        ///< per image, >= 1
 };
