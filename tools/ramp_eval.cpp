@@ -24,6 +24,7 @@
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/leader/ramp_detector.hpp"
 #include "multilevel_mapping/leader/ramp_fusion.hpp"
+#include "multilevel_mapping/sim/geometry2d.hpp"
 #include "multilevel_mapping/sim/simulator.hpp"
 
 #include "../tests/leader_sim.hpp"
@@ -136,11 +137,6 @@ double averagePrecision(std::vector<Scored> all, int positives) {
   return ap;
 }
 
-double distanceToSegment(const Vector2& p, const Vector2& a, const Vector2& b) {
-  const double t = std::clamp((p - a).dot(b - a) / std::max(1e-12, (b - a).squaredNorm()), 0.0, 1.0);
-  return (p - (a + t * (b - a))).norm();
-}
-
 double median(std::vector<double> values) {
   if (values.empty()) return std::nan("");
   std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
@@ -221,7 +217,9 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
       int match = -1;
       for (std::size_t r = 0; r < world.ramps.size(); ++r) {
         const sim::RampSpec& ramp = world.ramps[r];
-        if (distanceToSegment(middle, ramp.start, ramp.end) <= ramp.width_m / 2 + 0.5) match = static_cast<int>(r);
+        if (sim::distanceToSegment(middle, ramp.start, ramp.end) <= ramp.width_m / 2 + 0.5) {
+          match = static_cast<int>(r);
+        }
       }
       if (match < 0) {
         ++unmatched;

@@ -255,16 +255,11 @@ class LeaderNode {
       return;
     }
     pending_images_.push_back(msg);
-    if (pending_images_.size() > kMaxPendingImages) {
-      ROS_WARN_THROTTLE(5.0, "[%s] image at %.3f s not detected: no LiDAR turn came for it",
-                        config_.robot_id.c_str(), pending_images_.front()->header.stamp.toSec());
-      pending_images_.pop_front();
-    }
     detectPendingImages();
   }
 
-  /// Each waiting image, once a LiDAR turn at or after its stamp is mapped (or when the turns
-  /// stopped coming), with the turn nearest to it in time.
+  /// Each waiting image, once a LiDAR turn at or after its stamp is mapped (or, when the turns
+  /// stopped coming and kMaxPendingImages wait, at once), with the turn nearest to it in time.
   void detectPendingImages() {
     while (!pending_images_.empty()) {
       const sensor_msgs::Image& image = *pending_images_.front();
