@@ -5,6 +5,8 @@ lockstep: true                # advance only after every robot's pipeline acknow
 # lockstep_acks: [/follower/frame_done]   # default: /<robot>/frame_done for every robot;
                               # robots whose topic gets no publisher are not waited for
 wait_for_topics: []           # sim topics that need a subscriber before the first frame
+wait_for_nodes: []            # nodes (a rosbag recorder) that must be connected to every sim
+                              # topic they subscribe to before the first frame
 lockstep_timeout_s: 10.0      # wall time to wait for an acknowledgement before going on [s]
 wait_for_subscribers_s: 30.0  # wall time to wait for the robots' consumers before starting [s]
 realtime_factor: 0.0          # without lockstep: sim seconds per wall second (0: flat out)

@@ -23,6 +23,8 @@
   <arg name="levels_from_leader" value="$(eval arg('leader') and not arg('levels_from_world'))"/>
   <arg name="lockstep" default="$(eval not arg('rviz'))"/>
   <arg name="realtime_factor" default="$(eval 1.0 if arg('rviz') else 0.0)"/>
+  <!-- Nodes the first frame waits for besides the pipeline, e.g. "[/recorder]" (record.launch) -->
+  <arg name="wait_for_nodes" default="[]"/>
 
   <include file="$(find multilevel_mapping)/launch/sim.launch">
     <arg name="world_file" value="$(arg world_file)"/>
@@ -31,6 +33,7 @@
     <arg name="realtime_factor" value="$(arg realtime_factor)"/>
     <arg name="lockstep_acks" value="$(eval '[/follower/frame_done, /leader/frame_done, /base_station/frame_done]' if arg('leader') else '[/follower/frame_done, /base_station/frame_done]')"/>
     <arg name="wait_for_topics" value="$(eval '[/follower/ground_truth, /leader/points]' if arg('leader') else '[/follower/ground_truth]')"/>
+    <arg name="wait_for_nodes" value="$(arg wait_for_nodes)"/>
   </include>
   <include file="$(find multilevel_mapping)/launch/follower.launch">
     <arg name="robot" value="follower"/>

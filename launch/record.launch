@@ -14,5 +14,8 @@
     <arg name="world_file" value="$(arg world_file)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
+    <!-- The bag starts at the first frame: a recorder that connects late would miss the start,
+         and a replay would map from wherever the robot then was. -->
+    <arg name="wait_for_nodes" value="[/recorder]"/>
   </include>
 </launch>

@@ -7,6 +7,9 @@
   <arg name="realtime_factor" default="0.0"/>
   <!-- Sim topics that need a subscriber before the first frame, e.g. "[/follower/ground_truth]" -->
   <arg name="wait_for_topics" default="[]"/>
+  <!-- Nodes that must be connected to every sim topic they subscribe to before the first frame,
+       e.g. "[/recorder]" -->
+  <arg name="wait_for_nodes" default="[]"/>
   <!-- Acknowledgement topics lockstep waits on; [] means /<robot>/frame_done of every robot -->
   <arg name="lockstep_acks" default="[]"/>
   <arg name="config" default="$(find multilevel_mapping)/config/sim.yaml"/>
@@ -18,6 +21,7 @@
     <param name="lockstep" value="$(arg lockstep)"/>
     <param name="realtime_factor" value="$(arg realtime_factor)"/>
     <rosparam param="wait_for_topics" subst_value="true">$(arg wait_for_topics)</rosparam>
+    <rosparam param="wait_for_nodes" subst_value="true">$(arg wait_for_nodes)</rosparam>
     <rosparam param="lockstep_acks" subst_value="true">$(arg lockstep_acks)</rosparam>
   </node>
 </launch>

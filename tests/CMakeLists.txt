@@ -38,6 +38,8 @@ add_rostest(demo_kidnap_rooms.test
 add_rostest(leader_bad_input.test DEPENDENCIES leader_node)
 add_rostest(leader_bad_model.test DEPENDENCIES leader_node)
 add_rostest(ramp_goal_relay.test DEPENDENCIES base_station_node)
+# The simulator holds its first frame for a late recorder (wait_for_nodes).
+add_rostest(sim_wait_for_nodes.test DEPENDENCIES sim_node)
 
 # The follower explores a world with no route by itself (cmd_vel) and maps its floor.
 add_rostest(follower_explore.test

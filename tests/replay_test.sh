@@ -24,6 +24,16 @@ launch() {  # launch <log> <file> <args...>: its own master, so nothing else on 
 launch "${work}/record.log" record.launch bag:="${work}/run.bag" output_dir:="${work}/live"
 [ -f "${work}/run.bag" ] || { echo "FAIL: no bag recorded; see ${work}/record.log"; exit 1; }
 [ -f "${work}/live/report.json" ] || { echo "FAIL: the live run wrote no report"; exit 1; }
+# A bag that misses the first frames replays from wherever the robot then was: say so plainly.
+/usr/bin/python3 - "${work}/run.bag" <<'PY'
+import sys
+import rosbag
+with rosbag.Bag(sys.argv[1]) as bag:
+    first = next((m.header.stamp.to_sec() for _, m, _ in bag.read_messages(topics=["/follower/scan"])), None)
+if first is None or first > 0.25:
+    sys.exit(f"FAIL: the bag's first scan is at {first} s, not the run's first frame (0.1 s)")
+print(f"bag starts at the first frame: first scan at {first:.2f} s")
+PY
 launch "${work}/replay.log" replay.launch bag:="${work}/run.bag" rate:=10 output_dir:="${work}/replay"
 [ -f "${work}/replay/report.json" ] || { echo "FAIL: the replay wrote no report; see ${work}/replay.log"; exit 1; }
 

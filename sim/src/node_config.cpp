@@ -13,6 +13,7 @@ void loadSimNodeConfig(ConfigReader& reader, bool require_world_file, SimNodeCon
   reader.get("lockstep", config.lockstep);
   reader.get("lockstep_acks", config.lockstep_acks);
   reader.get("wait_for_topics", config.wait_for_topics);
+  reader.get("wait_for_nodes", config.wait_for_nodes);
   reader.get("lockstep_timeout_s", config.lockstep_timeout_s);
   reader.get("wait_for_subscribers_s", config.wait_for_subscribers_s);
   reader.get("realtime_factor", config.realtime_factor);

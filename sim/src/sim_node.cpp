@@ -15,6 +15,7 @@
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+#include <xmlrpcpp/XmlRpcValue.h>
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Header.h>
 #include <tf2_ros/static_transform_broadcaster.h>
@@ -22,6 +23,10 @@
 
 #include <map>
 #include <memory>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace mlm::sim {
 namespace topics {
@@ -51,7 +56,7 @@ class SimNode {
     if (!(config_.max_sim_time_s > 0.0)) config_.max_sim_time_s = world.max_sim_time_s;
     simulator_ = std::make_unique<Simulator>(std::move(world), config_.sim);
     clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>(topics::kClock, 10);
-    status_pub_ = nh_.advertise<multilevel_mapping::SimStatus>(topics::kStatus, 1, true);
+    status_pub_ = advertise<multilevel_mapping::SimStatus>(topics::kStatus, 1, true);
     for (const RobotSpec& robot : simulator_->world().robots) advertiseRobot(robot);
     if (config_.lockstep_acks.empty()) {
       for (const RobotSpec& robot : simulator_->world().robots) {
@@ -131,6 +136,55 @@ class SimNode {
     loadSimNodeConfig(params, true, config_);
   }
 
+  // Advertises a sim topic, noting which nodes connect to it (for `wait_for_nodes`).
+  template <typename Message>
+  ros::Publisher advertise(const std::string& topic, std::uint32_t queue_size, bool latch = false) {
+    ros::Publisher pub = nh_.advertise<Message>(
+        topic, queue_size,
+        [this](const ros::SingleSubscriberPublisher& link) {
+          connected_.emplace(link.getTopic(), link.getSubscriberName());
+        },
+        [this](const ros::SingleSubscriberPublisher& link) {
+          connected_.erase({link.getTopic(), link.getSubscriberName()});
+        },
+        ros::VoidConstPtr(), latch);
+    advertised_.insert(pub.getTopic());
+    return pub;
+  }
+
+  // What each of `wait_for_nodes` still lacks: per the master, the sim topics the node
+  // subscribes to that it is not yet connected to, or the node itself when it subscribes to none.
+  std::vector<std::string> nodesNotConnected() const {
+    std::vector<std::string> out;
+    if (config_.wait_for_nodes.empty()) return out;
+    XmlRpc::XmlRpcValue args, result, payload;
+    args[0] = ros::this_node::getName();
+    if (!ros::master::execute("getSystemState", args, result, payload, false)) {
+      out.push_back("an answer from the ROS master (getSystemState)");
+      return out;
+    }
+    std::map<std::string, std::vector<std::string>> topics_of;  // node -> sim topics it wants
+    XmlRpc::XmlRpcValue& subscribers = payload[1];
+    for (int i = 0; i < subscribers.size(); ++i) {
+      const std::string topic = subscribers[i][0];
+      if (advertised_.count(topic) == 0) continue;
+      for (int j = 0; j < subscribers[i][1].size(); ++j) {
+        topics_of[static_cast<std::string>(subscribers[i][1][j])].push_back(topic);
+      }
+    }
+    for (const std::string& node : config_.wait_for_nodes) {
+      const auto it = topics_of.find(node);
+      if (it == topics_of.end()) {
+        out.push_back(node + " to subscribe to a sim topic");
+        continue;
+      }
+      for (const std::string& topic : it->second) {
+        if (connected_.count({topic, node}) == 0) out.push_back(node + " to connect to " + topic);
+      }
+    }
+    return out;
+  }
+
   void advertiseRobot(const RobotSpec& robot) {
     const std::string& name = robot.name;
     const std::string ns = "/" + name + "/";
@@ -144,24 +198,24 @@ class SimNode {
       static_mounts_.push_back(tf);
     };
     if (sensors.lidar2d) {
-      io.scan = nh_.advertise<sensor_msgs::LaserScan>(ns + topics::kScan, 100);
+      io.scan = advertise<sensor_msgs::LaserScan>(ns + topics::kScan, 100);
       mount("lidar", makePose3(Vector3(0, 0, config_.sim.lidar2d.mount_height_m), 0, 0, 0));
     }
     if (sensors.lidar3d) {
-      io.points = nh_.advertise<sensor_msgs::PointCloud2>(ns + topics::kPoints, 20);
+      io.points = advertise<sensor_msgs::PointCloud2>(ns + topics::kPoints, 20);
       mount("lidar3d", makePose3(Vector3(0, 0, config_.sim.lidar3d.mount_height_m), 0, 0, 0));
     }
     if (sensors.camera) {
-      io.image = nh_.advertise<sensor_msgs::Image>(ns + topics::kImage, 20);
-      io.camera_info = nh_.advertise<sensor_msgs::CameraInfo>(ns + topics::kCameraInfo, 20);
-      io.ramp_boxes = nh_.advertise<multilevel_mapping::ImageBoxArray>(ns + topics::kRampBoxes, 20);
+      io.image = advertise<sensor_msgs::Image>(ns + topics::kImage, 20);
+      io.camera_info = advertise<sensor_msgs::CameraInfo>(ns + topics::kCameraInfo, 20);
+      io.ramp_boxes = advertise<multilevel_mapping::ImageBoxArray>(ns + topics::kRampBoxes, 20);
       mount("camera_optical", cameraOpticalInBase(config_.sim.camera));
     }
-    if (sensors.odometry) io.odom = nh_.advertise<nav_msgs::Odometry>(ns + topics::kOdom, 100);
-    if (sensors.imu) io.imu = nh_.advertise<sensor_msgs::Imu>(ns + topics::kImu, 100);
-    io.ground_truth = nh_.advertise<nav_msgs::Odometry>(ns + topics::kGroundTruth, 1000);
-    io.initial_pose = nh_.advertise<geometry_msgs::PoseWithCovarianceStamped>(
-        ns + topics::kInitialPose, 1, true);
+    if (sensors.odometry) io.odom = advertise<nav_msgs::Odometry>(ns + topics::kOdom, 100);
+    if (sensors.imu) io.imu = advertise<sensor_msgs::Imu>(ns + topics::kImu, 100);
+    io.ground_truth = advertise<nav_msgs::Odometry>(ns + topics::kGroundTruth, 1000);
+    io.initial_pose = advertise<geometry_msgs::PoseWithCovarianceStamped>(ns + topics::kInitialPose, 1,
+                                                                     true);
     if (robot.command_driven) {
       io.cmd_vel = nh_.subscribe<geometry_msgs::Twist>(
           ns + topics::kCmdVel, 10, [this, name](const geometry_msgs::Twist::ConstPtr& msg) {
@@ -173,8 +227,9 @@ class SimNode {
 
   // Starts once every lockstep consumer is connected: its acknowledgement topic has a publisher
   // and its robot's sensor topics a subscriber; `wait_for_topics` names other consumers (the
-  // base station's ground truth) that must not miss the first frames. After the timeout the
-  // run starts anyway, without the consumers that never came.
+  // base station's ground truth) that must not miss the first frames, `wait_for_nodes` nodes
+  // (a rosbag recorder) that must hear every sim topic they subscribe to from the first frame.
+  // After the timeout the run starts anyway, without the consumers that never came.
   void waitForSubscribers() {
     std::vector<std::pair<std::string, const ros::Publisher*>> needed;
     for (const auto& [name, io] : robots_) {
@@ -207,6 +262,7 @@ class SimNode {
       for (const std::string& topic : config_.wait_for_topics) {
         if (!has_subscriber(topic)) out.push_back("a subscriber of " + topic);
       }
+      for (std::string& what : nodesNotConnected()) out.push_back(std::move(what));
       return out;
     };
     while (ros::ok() && ros::WallTime::now() < deadline && !missing().empty()) {
@@ -214,7 +270,7 @@ class SimNode {
       ros::WallDuration(0.05).sleep();
     }
     for (const std::string& what : missing()) {
-      ROS_WARN("[sim] no %s after %.0f s: starting without it", what.c_str(),
+      ROS_WARN("[sim] still waiting for %s after %.0f s: starting without it", what.c_str(),
                config_.wait_for_subscribers_s);
     }
     // Lockstep waits only for consumers that are there.
@@ -294,6 +350,8 @@ class SimNode {
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
   std::map<std::string, Pose3> previous_truth_;
+  std::set<std::string> advertised_;                          // sim topics, resolved
+  std::set<std::pair<std::string, std::string>> connected_;  // (topic, subscriber node)
 };
 
 void SimNode::publishFrame(const RobotFrame& frame) {

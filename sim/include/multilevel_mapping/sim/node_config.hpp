@@ -14,6 +14,8 @@ struct SimNodeConfig {
   bool lockstep = true;                    ///< wait for every ack before the next step
   std::vector<std::string> lockstep_acks;  ///< empty: /<robot>/frame_done for every robot
   std::vector<std::string> wait_for_topics;  ///< sim topics that need a subscriber at start
+  /// Nodes (a rosbag recorder) that must be connected to every sim topic they subscribe to
+  std::vector<std::string> wait_for_nodes;
   double lockstep_timeout_s = 10.0;        ///< wall time to wait for one step's acks [s]
   double wait_for_subscribers_s = 30.0;    ///< wall time to wait for consumers at start [s]
   double realtime_factor = 0.0;            ///< without lockstep: sim s per wall s (0: flat out)
