@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The pipeline on a rosbag: records the demo's sensor topics on two_level_ramp, replays the bag
-# through the follower and the base station without the simulator (rosbag play --clock), and
-# checks that the replay gives the live run's maps bit for bit and its ATE within 0.5 mm over
-# at least 99 % of the poses (seen: identical figures over all of them; the margin is for a
-# machine so loaded that a queue overflows, which the test would rather report than fail on).
+# through the follower and the base station without the simulator (replay.launch, in lockstep
+# with the pipeline), and checks that the replay gives the live run's maps bit for bit and its
+# ATE over every pose, however loaded the machine (rosbag play at a fixed rate does not: on a
+# busy machine queues overflow and the replay maps something else).
 #   tests/replay_test.sh <build folder>
 set -euo pipefail
 export MLM_BUILD_DIR="$1"
@@ -34,7 +34,7 @@ if first is None or first > 0.25:
     sys.exit(f"FAIL: the bag's first scan is at {first} s, not the run's first frame (0.1 s)")
 print(f"bag starts at the first frame: first scan at {first:.2f} s")
 PY
-launch "${work}/replay.log" replay.launch bag:="${work}/run.bag" rate:=10 output_dir:="${work}/replay"
+launch "${work}/replay.log" replay.launch bag:="${work}/run.bag" output_dir:="${work}/replay"
 [ -f "${work}/replay/report.json" ] || { echo "FAIL: the replay wrote no report; see ${work}/replay.log"; exit 1; }
 
 /usr/bin/python3 - "${work}" <<'PY'
@@ -46,8 +46,8 @@ print("live   ATE", live["ate_rmse_m"], "poses", live["samples"])
 if replay["samples"] != live["samples"]:
     print(f"note: the replay's base station got {replay['samples']} of {live['samples']} poses")
 print("replay ATE", replay["ate_rmse_m"], "poses", replay["samples"])
-ok = replay["samples"] >= 0.99 * live["samples"] and all(
-    abs(live["ate_rmse_m"][k] - replay["ate_rmse_m"][k]) < 5e-4 for k in ("x", "y", "z", "xyz"))
+ok = replay["samples"] == live["samples"] and all(
+    abs(live["ate_rmse_m"][k] - replay["ate_rmse_m"][k]) < 1e-9 for k in ("x", "y", "z", "xyz"))
 ok = ok and live["levels_visited"] == replay["levels_visited"]
 for level in live["levels_visited"]:
     a = open(f"{work}/live/map_level_{level}.pgm", "rb").read()

@@ -29,6 +29,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <optional>
 
 namespace mlm::follower {
@@ -78,9 +79,26 @@ class FollowerNode {
 
   void onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
     if (!lidar_mount_ && !lookUpLidarMount(msg->header)) {
-      acknowledge(msg->header.stamp);  // consumed, if unused: lockstep goes on
+      // Held, not dropped: a replayed bag's first scans may come before its /tf_static, and a
+      // map that starts later than the robot does is placed wrong.
+      if (scans_before_mount_.size() == kMaxScansBeforeMount) {
+        scans_before_mount_.pop_front();
+        ROS_WARN_THROTTLE(5.0, "[%s] still no lidar mount after %zu scans: the oldest is dropped",
+                          config_.robot_id.c_str(), kMaxScansBeforeMount);
+      }
+      scans_before_mount_.push_back(msg);
+      acknowledge(msg->header.stamp);  // consumed: lockstep goes on
       return;
     }
+    while (!scans_before_mount_.empty()) {
+      const sensor_msgs::LaserScan::ConstPtr held = scans_before_mount_.front();
+      scans_before_mount_.pop_front();
+      addScan(held);
+    }
+    addScan(msg);
+  }
+
+  void addScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
     if (const auto problem = scanShapeProblem(msg->angle_min, msg->angle_max,
                                               msg->angle_increment, msg->ranges.size())) {
       ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s skipped: %s (check the driver)",
@@ -145,10 +163,11 @@ class FollowerNode {
       mapper_.emplace(config_.mapper);
       lidar_mount_ = true;
     } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "[%s] no tf %s -> %s yet (%s): scans wait for the robot's static "
-                        "transform (robot_state_publisher or the simulator)",
+      ROS_WARN_THROTTLE(5.0, "[%s] no tf %s -> %s yet (%s): scans are held (the last %zu) "
+                        "for the robot's static transform (robot_state_publisher or the "
+                        "simulator)",
                         config_.robot_id.c_str(), config_.base_frame.c_str(),
-                        header.frame_id.c_str(), e.what());
+                        header.frame_id.c_str(), e.what(), kMaxScansBeforeMount);
     }
     return lidar_mount_;
   }
@@ -388,6 +407,8 @@ class FollowerNode {
   ScanSynchronizer sync_;
   GyroYawIntegrator gyro_yaw_;
   bool lidar_mount_ = false;
+  static constexpr std::size_t kMaxScansBeforeMount = 100;  // 10 s of a 10 Hz scanner
+  std::deque<sensor_msgs::LaserScan::ConstPtr> scans_before_mount_;
   std::optional<ros::Time> final_stamp_;  // end of the simulated run, once reported
   bool final_published_ = false;
   ros::Time last_stamp_;

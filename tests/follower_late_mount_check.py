@@ -1,0 +1,107 @@
+#!/usr/bin/python3
+"""rostest node: follower_node holds the scans that arrive before its lidar mount is known.
+
+Feeds /follower/{scan,odom,imu} and /tf_static by hand (no simulator): five scans, each
+acknowledged on frame_done, before /tf_static says where the lidar is; then the mount and one
+more scan. Every one of the six scans must give a pose, in stamp order: none is dropped.
+"""
+import math
+import sys
+import time
+import unittest
+
+import rospy
+import rostest
+from geometry_msgs.msg import PoseStamped, TransformStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Imu, LaserScan
+from std_msgs.msg import Header
+from tf2_msgs.msg import TFMessage
+
+ROBOT = "follower"
+BEAMS = 360
+
+
+def room_ranges(x):
+    """Ranges of a 360-beam scan at (x, 0) in a 10 x 8 m room centred on the origin."""
+    ranges = []
+    for i in range(BEAMS):
+        a = -math.pi + i * 2.0 * math.pi / BEAMS
+        dx, dy = math.cos(a), math.sin(a)
+        hits = [wall / d for wall, d in ((5.0 - x, dx), (-5.0 - x, dx), (4.0, dy), (-4.0, dy))
+                if abs(d) > 1e-9 and wall / d > 0]
+        ranges.append(min(hits))
+    return ranges
+
+
+class FollowerLateMount(unittest.TestCase):
+    def setUp(self):
+        self.poses, self.acks = [], []
+        rospy.Subscriber("/%s/pose" % ROBOT, PoseStamped,
+                         lambda m: self.poses.append(m.header.stamp.to_sec()))
+        rospy.Subscriber("/%s/frame_done" % ROBOT, Header, lambda m: self.acks.append(m.stamp.to_sec()))
+        self.scan = rospy.Publisher("/%s/scan" % ROBOT, LaserScan, queue_size=100)
+        self.odom = rospy.Publisher("/%s/odom" % ROBOT, Odometry, queue_size=1000)
+        self.imu = rospy.Publisher("/%s/imu" % ROBOT, Imu, queue_size=1000)
+        self.tf_static = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+
+    def wait_for(self, condition, what, timeout_s=20.0):
+        deadline = time.time() + timeout_s
+        while time.time() < deadline and not rospy.is_shutdown():
+            if condition():
+                return
+            time.sleep(0.02)
+        self.fail("timed out waiting for " + what)
+
+    def send_scan(self, stamp_s):
+        x = 0.2 * (stamp_s - 100.0)
+        msg = LaserScan(header=Header(stamp=rospy.Time.from_sec(stamp_s), frame_id=ROBOT + "/lidar"),
+                        angle_min=-math.pi, angle_increment=2.0 * math.pi / BEAMS,
+                        angle_max=-math.pi + (BEAMS - 1) * 2.0 * math.pi / BEAMS,
+                        range_min=0.1, range_max=30.0, ranges=room_ranges(x))
+        self.scan.publish(msg)
+        self.wait_for(lambda: any(abs(a - stamp_s) < 1e-6 for a in self.acks),
+                      "frame_done of the scan at %.2f s" % stamp_s)
+
+    def test_scans_before_the_mount_are_held_and_mapped(self):
+        self.wait_for(lambda: self.scan.get_num_connections() > 0 and
+                      self.odom.get_num_connections() > 0 and self.imu.get_num_connections() > 0,
+                      "follower_node to subscribe", 30.0)
+        # Driving along x at 0.2 m/s from 100 s to 100.7 s (not much longer: the node drops a
+        # scan that waits more than 1 s behind the newest odometry).
+        for i in range(71):
+            stamp = rospy.Time.from_sec(100.0 + 0.01 * i)
+            odom = Odometry()
+            odom.header.stamp = stamp
+            odom.header.frame_id = ROBOT + "/odom"
+            odom.pose.pose.position.x = 0.002 * i
+            odom.pose.pose.orientation.w = 1.0
+            self.odom.publish(odom)
+            imu = Imu()
+            imu.header.stamp = stamp
+            imu.header.frame_id = ROBOT + "/base_link"
+            imu.orientation.w = 1.0
+            imu.linear_acceleration.z = 9.81
+            self.imu.publish(imu)
+        time.sleep(0.5)
+        early = [100.1, 100.2, 100.3, 100.4, 100.5]
+        for stamp_s in early:
+            self.send_scan(stamp_s)
+        time.sleep(0.3)
+        self.assertEqual(self.poses, [], "a pose before the lidar mount was known")
+
+        mount = TransformStamped()
+        mount.header.frame_id = ROBOT + "/base_link"
+        mount.child_frame_id = ROBOT + "/lidar"
+        mount.transform.translation.z = 0.3
+        mount.transform.rotation.w = 1.0
+        self.tf_static.publish(TFMessage([mount]))
+        time.sleep(0.5)  # the node's tf listener hears it
+        self.send_scan(100.6)
+        self.wait_for(lambda: len(self.poses) >= 6, "six poses")
+        self.assertEqual([round(p, 3) for p in self.poses], early + [100.6])
+
+
+if __name__ == "__main__":
+    rospy.init_node("follower_late_mount_check")
+    rostest.rosrun("multilevel_mapping", "follower_late_mount", FollowerLateMount, sys.argv)
