@@ -9,7 +9,8 @@ whose origin is the robot's start pose in the world) holds as free. Passes once 
 before `max_sim_time_s` has coverage >= `min_coverage` and (`require_exploration_done`) the
 navigator has reported "exploration done" and the robot's ground truth then stood still for
 `still_s`; fails when the simulator ends or that sim time or `timeout_s` of wall time passes
-first. The check shares no code with the follower or the simulator.
+first. The check shares no code with the follower or the simulator. At 5 s of sim time it
+also sends one NaN cmd_vel (`nan_cmd_vel`): the simulator must warn, ignore it and run on.
 """
 import collections
 import math
@@ -21,8 +22,10 @@ import numpy as np
 import rospy
 import rostest
 import yaml
+from geometry_msgs.msg import Twist, Vector3
 from multilevel_mapping.msg import LevelGrid, SimStatus
 from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Log
 from std_msgs.msg import String
 
 FREE_BELOW = 19.6  # map_server's free_thresh 0.196, in the message's 0..100
@@ -139,6 +142,7 @@ class FollowerExplores(unittest.TestCase):
         require_done = rospy.get_param("~require_exploration_done", True)
         still_s = rospy.get_param("~still_s", 5.0)
         still_tolerance_m = rospy.get_param("~still_tolerance_m", 0.02)
+        drive_robot_gets_nan = rospy.get_param("~nan_cmd_vel", True)
         with open(world_file) as f:
             world = yaml.safe_load(f)
         spec = next(r for r in world["robots"] if r["name"] == robot)
@@ -152,7 +156,9 @@ class FollowerExplores(unittest.TestCase):
 
         state = {"coverage": 0.0, "known": 0.0, "stamp_s": 0.0, "sim_done": False,
                  "sim_time_s": 0.0, "covered_at_s": None, "navigation": [], "done_at_s": None,
-                 "still_since": None, "stood_still": False}
+                 "still_since": None, "stood_still": False, "nan_sent": False,
+                 "nan_warned": False}
+        nan_cmd = rospy.Publisher("/%s/cmd_vel" % robot, Twist, queue_size=1)
 
         def on_grid(msg):
             if msg.level_id != 0:
@@ -168,6 +174,14 @@ class FollowerExplores(unittest.TestCase):
         def on_status(msg):
             state["sim_done"] = state["sim_done"] or msg.done
             state["sim_time_s"] = msg.header.stamp.to_sec()
+            if state["sim_time_s"] > 5.0 and not state["nan_sent"]:
+                # A broken teleop's NaN command: the simulator ignores it and drives on.
+                state["nan_sent"] = True
+                nan_cmd.publish(Twist(linear=Vector3(float("nan"), 0, 0)))
+
+        def on_log(msg):
+            if msg.level >= Log.WARN and "cmd_vel" in msg.msg and "is not finite" in msg.msg:
+                state["nan_warned"] = True
 
         def on_navigation(msg):
             now = rospy.get_time()
@@ -194,6 +208,7 @@ class FollowerExplores(unittest.TestCase):
 
         rospy.Subscriber("/%s/level_grid" % robot, LevelGrid, on_grid, queue_size=1)
         rospy.Subscriber("/sim/status", SimStatus, on_status, queue_size=10)
+        rospy.Subscriber("/rosout", Log, on_log, queue_size=100)
         rospy.Subscriber("/%s/navigation_state" % robot, String, on_navigation, queue_size=100)
         rospy.Subscriber("/%s/ground_truth" % robot, Odometry, on_truth, queue_size=1000)
 
@@ -216,6 +231,8 @@ class FollowerExplores(unittest.TestCase):
         rospy.loginfo("follower_explore: %s", summary)
         self.assertIsNotNone(state["covered_at_s"], "below %.0f %% by %.0f s sim time: %s" % (
             100 * min_coverage, max_sim_time_s, summary))
+        if drive_robot_gets_nan:
+            self.assertTrue(state["nan_warned"], "no warning for a NaN cmd_vel: %s" % summary)
         if require_done:
             self.assertTrue(state["stood_still"], "exploration not reported done, or the robot "
                             "kept moving after it, by %.0f s sim time: %s" % (max_sim_time_s,

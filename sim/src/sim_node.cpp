@@ -21,6 +21,7 @@
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <cmath>
 #include <map>
 #include <memory>
 #include <set>
@@ -219,6 +220,12 @@ class SimNode {
     if (robot.command_driven) {
       io.cmd_vel = nh_.subscribe<geometry_msgs::Twist>(
           ns + topics::kCmdVel, 10, [this, name](const geometry_msgs::Twist::ConstPtr& msg) {
+            if (!std::isfinite(msg->linear.x) || !std::isfinite(msg->angular.z)) {
+              ROS_WARN_THROTTLE(5.0, "[sim] /%s/cmd_vel (%g m/s, %g rad/s) is not finite: "
+                                "ignored, the robot keeps its last command", name.c_str(),
+                                msg->linear.x, msg->angular.z);
+              return;
+            }
             simulator_->setCommand(name, msg->linear.x, msg->angular.z);
           });
     }
