@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 export PATH := /usr/bin:$(PATH)
 
-.PHONY: all deps build test demo eval bench model sanitize clean
+.PHONY: all deps build test demo eval bench model sanitize fuzz clean
 all: build
 
 deps:
@@ -32,5 +32,9 @@ model: build
 sanitize: deps
 	@scripts/sanitize.sh
 
+# Fuzzes the file parsers with libFuzzer, FUZZ_SECONDS (60) each: make fuzz FUZZ_SECONDS=30.
+fuzz: deps
+	@scripts/fuzz.sh
+
 clean:
-	rm -rf build
+	rm -rf build build_sanitize

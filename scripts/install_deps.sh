@@ -29,6 +29,9 @@ PACKAGES=(
   libpcl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev googletest libbenchmark-dev
+  # the sanitizer and fuzz builds (make sanitize, make fuzz; CI runs both): clang, its
+  # sanitizer and libFuzzer runtimes, llvm-symbolizer for readable stack traces
+  clang libclang-rt-14-dev llvm
   python3-yaml python3-numpy
 )
 

@@ -1,32 +1,28 @@
 #!/usr/bin/env bash
-# The unit tests (every gtest; not the rostests and the offline tool runs) built with
-# AddressSanitizer and UndefinedBehaviorSanitizer into build_sanitize/, and run: a heap
+# The unit tests (every gtest, and the fuzz targets over their seeds and regressions; not the
+# rostests and the offline tool runs) built with clang's AddressSanitizer and
+# UndefinedBehaviorSanitizer into build_sanitize/ (shared with make fuzz), and run: a heap
 # overflow, use after free, leak or undefined behaviour fails the test that hit it.
 #   scripts/sanitize.sh [ctest args]
+# The whole-route acceptance tests are left out (MLM_SANITIZE_GTEST_FILTER): they run the code
+# of the short tests on ten times the data and would take a quarter of an hour under ASan;
+# make test runs them.
 set -euo pipefail
-source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
-build="${MLM_SANITIZE_DIR:-${MLM_ROOT}/build_sanitize}"
-JOBS="${JOBS:-$(nproc)}"
-flags="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
-if [ ! -f "${build}/CMakeCache.txt" ]; then
-  cmake -S "${MLM_ROOT}" -B "${build}" -DCMAKE_BUILD_TYPE=Release \
-    -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCATKIN_ENABLE_TESTING=ON \
-    -DCMAKE_CXX_FLAGS="${flags}" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-    -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined"
-fi
+source "$(dirname "${BASH_SOURCE[0]}")/sanitize_build.sh"
 # The gtests are registered under their target's name; the rostests and the scripted tests are
 # left out (their nodes would need the sanitizer's runtime under roslaunch).
 exclude='rostest|replay_test|offline_test'
-mapfile -t tests < <(cd "${build}" && ctest -N | sed -n 's/.*Test *#[0-9]*: \(.*\)/\1/p' \
-                      | grep -Ev "${exclude}")
+mapfile -t tests < <(cd "${MLM_SANITIZE_DIR}" && ctest -N | sed -n 's/.*Test *#[0-9]*: \(.*\)/\1/p' \
+                      | grep -Ev "${exclude}" | sed 's/^fuzz_\(.*\)_regressions$/fuzz_\1/')
 if [ ${#tests[@]} -eq 0 ]; then
   echo "sanitize: ctest lists no unit test" >&2
   exit 1
 fi
-cmake --build "${build}" -- -j"${JOBS}" "${tests[@]}"
-cd "${build}"
+sanitize_build "${tests[@]}"
+cd "${MLM_SANITIZE_DIR}"
 # Leaks are errors too; the ROS and third-party libraries are not instrumented, so their own
 # allocations are not checked.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export GTEST_FILTER="${MLM_SANITIZE_GTEST_FILTER:--FloorRemovalAcceptance.*:Worlds/LeaderRunAte.*}"
 ctest --output-on-failure --timeout 900 -E "${exclude}" "$@"

@@ -87,6 +87,19 @@ TEST(ConfigTest, UnknownKeyIsRejectedNamingKeyAndFile) {
   fs::remove_all(dir);
 }
 
+// Found by fuzz_world: a null, tagged or list key used to escape as a yaml-cpp exception.
+TEST(ConfigTest, AKeyThatIsNotAPlainNameIsRejectedWithItsLine) {
+  for (const char* text : {"range_m: 1\n: 2\n", "range_m: 1\n? [a, b]\n: 2\n",
+                           "range_m: 1\n~: 2\n"}) {
+    ConfigReader reader = ConfigReader::fromString(text, "f.yaml");
+    double range_m = 0.0;
+    reader.get("range_m", range_m);
+    EXPECT_EQ(inputErrorOf([&] { reader.rejectUnknownKeys(); }),
+              "f.yaml: line 2: a key must be a plain name")
+        << text;
+  }
+}
+
 TEST(ConfigTest, FileErrorsNameTheFile) {
   const fs::path dir = fs::temp_directory_path() /
                        ("mlm_config_test_" + std::to_string(std::random_device{}()));

@@ -160,8 +160,8 @@ TEST(Preprocess, IsDeterministicAndFastOnATurn) {
       20;
   std::cout << "preprocess of 28,800 points: " << ms << " ms\n";
   // A loose bound for loaded CI machines (the benchmark measures it); none in a debug or a
-  // sanitizer build (scripts/sanitize.sh), whose times say nothing.
-#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
+  // sanitizer build (scripts/sanitize.sh defines MLM_SANITIZE), whose times say nothing.
+#if defined(NDEBUG) && !defined(MLM_SANITIZE)
   EXPECT_LT(ms, 10.0);
 #endif
 }

@@ -159,7 +159,12 @@ ConfigReader ConfigReader::element(std::size_t index) const {
 void ConfigReader::rejectUnknownKeys() const {
   if (!node_->IsMap()) return;
   for (const auto& entry : *node_) {
-    const std::string key = entry.first.as<std::string>();
+    // A key may be anything in YAML (null, a list, a tagged node); ours are plain names.
+    if (!entry.first.IsScalar()) {
+      throw InputError(where_ + ": line " + std::to_string(entry.first.Mark().line + 1) +
+                       ": a key must be a plain name");
+    }
+    const std::string& key = entry.first.Scalar();
     if (known_keys_.count(key) == 0) fail(key, "unknown key");
   }
 }

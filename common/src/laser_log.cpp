@@ -305,7 +305,10 @@ LaserLog readJsonLaserLog(const std::string& path) {
     throw InputError(path + ": expected an object with a \"map\" object of scans by stamp");
   }
   LaserLog log;
-  for (const auto& [key, entry] : root["map"].items()) {
+  for (const auto& item : root["map"].items()) {
+    // Not a structured binding: C++17 lambdas cannot capture those (gcc allows it, clang not).
+    const std::string& key = item.key();
+    const nlohmann::ordered_json& entry = item.value();
     const std::string where = path + ": map: \"" + key + "\": ";
     const std::optional<double> stamp = parseNumber(key);
     if (!stamp) throw InputError(where + "the key is not a stamp");

@@ -263,7 +263,8 @@ std::vector<std::size_t> ScanGraphSlam::loopCandidates(std::size_t to) const {
   std::sort(near.begin(), near.end());
   const auto spacing = static_cast<std::size_t>(config_.loop_candidate_spacing);
   std::vector<std::size_t> chosen;
-  for (const auto& [distance, i] : near) {
+  for (const auto& candidate : near) {
+    const std::size_t i = candidate.second;  // not a structured binding: the lambda captures it
     const bool apart = std::all_of(chosen.begin(), chosen.end(), [&](std::size_t c) {
       return std::max(c, i) - std::min(c, i) >= spacing;
     });
