@@ -85,10 +85,15 @@ std::vector<Pose2> odometryOf(const std::vector<Pose2>& truth, double scale, dou
   for (std::size_t i = 1; i < truth.size(); ++i) {
     const Pose2 d = truth[i - 1].inverse() * truth[i];
     const double length = d.translation().norm();
+    // One draw per statement, in gcc's order: the arguments of a call are evaluated in an
+    // order of the compiler's choosing, and the data must not depend on it.
+    const double yaw_noise = noise(rng);
+    const double y_noise = noise(rng);
+    const double x_noise = noise(rng);
     odometry.push_back(odometry.back() *
-                       makePose2(scale * d.translation().x() + 0.005 * noise(rng),
-                                 scale * d.translation().y() + 0.005 * noise(rng),
-                                 yawOf(d) + yaw_bias_rad * length + 0.002 * noise(rng)));
+                       makePose2(scale * d.translation().x() + 0.005 * x_noise,
+                                 scale * d.translation().y() + 0.005 * y_noise,
+                                 yawOf(d) + yaw_bias_rad * length + 0.002 * yaw_noise));
   }
   return odometry;
 }

@@ -261,7 +261,11 @@ void MonteCarloLocalizer::setInitialPose(const Pose2& T_map_base,
   particles_.assign(count, Particle{});
   impossible_.assign(count, 0);
   for (std::size_t i = 0; i < count; ++i) {
-    const Eigen::Vector3d noise(gaussian(), gaussian(), gaussian());
+    // One draw per statement (gcc's order): the same particles from any compiler.
+    const double noise_yaw = gaussian();
+    const double noise_y = gaussian();
+    const double noise_x = gaussian();
+    const Eigen::Vector3d noise(noise_x, noise_y, noise_yaw);
     const Eigen::Vector3d sample = mean + sqrt_cov * noise;
     Particle& p = particles_[i];
     p = {sample.x(), sample.y(), wrapAngle(sample.z()), level, -1, 0.0};

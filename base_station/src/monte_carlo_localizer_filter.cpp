@@ -270,8 +270,12 @@ Particle MonteCarloLocalizer::randomParticle() {
     }
     const LikelihoodField& field = map->field;
     const Vector2 center = field.cellCenterInMap(field.freeCells()[pick]);
-    const Vector2 jitter = field.T_map_grid().linear() *
-                           Vector2(uniform() - 0.5, uniform() - 0.5) * field.resolution();
+    // One draw per statement: a call's arguments come in an order of the compiler's choosing,
+    // and a seed must give the same particles from any compiler (this is gcc's order).
+    const double jitter_y = uniform() - 0.5;
+    const double jitter_x = uniform() - 0.5;
+    const Vector2 jitter =
+        field.T_map_grid().linear() * Vector2(jitter_x, jitter_y) * field.resolution();
     p = {center.x() + jitter.x(), center.y() + jitter.y(), M_PI * (2.0 * uniform() - 1.0),
          map->id, -1, 0.0};
     Particle placed = p;

@@ -163,8 +163,12 @@ World randomRampWorld(std::uint64_t seed, const RandomWorldLimits& limits) {
   for (int i = 0; i < box_count * 4 && static_cast<int>(world.boxes.size()) < box_count; ++i) {
     BoxSpec box;
     const bool slab = chance(rng, 0.25);  // low and wide: the nearest thing to a ramp
-    box.size = slab ? Vector3(uniform(rng, 1.0, 3.0), uniform(rng, 0.8, 2.0), uniform(rng, 0.05, 0.4))
-                    : Vector3(uniform(rng, 0.3, 1.5), uniform(rng, 0.3, 1.5), uniform(rng, 0.3, 1.8));
+    // One draw per statement: the order of a call's arguments is up to the compiler, and the
+    // worlds must not depend on it (these are the draws in the order gcc makes them).
+    const double size_z = slab ? uniform(rng, 0.05, 0.4) : uniform(rng, 0.3, 1.8);
+    const double size_y = slab ? uniform(rng, 0.8, 2.0) : uniform(rng, 0.3, 1.5);
+    const double size_x = slab ? uniform(rng, 1.0, 3.0) : uniform(rng, 0.3, 1.5);
+    box.size = Vector3(size_x, size_y, size_z);
     box.center = {uniform(rng, 1.0, X - 1.0), uniform(rng, 1.0, Y - 1.0)};
     box.yaw_rad = uniform(rng, -M_PI, M_PI);
     box.material = object_materials[uniformInt(rng, 0, 2)];
@@ -189,7 +193,8 @@ World randomRampWorld(std::uint64_t seed, const RandomWorldLimits& limits) {
   }
   const int interior_walls = uniformInt(rng, 0, 2);
   for (int i = 0; i < interior_walls * 4 && i < 8; ++i) {
-    const Vector2 a(uniform(rng, 1.5, X - 1.5), uniform(rng, 1.5, Y - 1.5));
+    const double a_y = uniform(rng, 1.5, Y - 1.5);  // one draw per statement, as above
+    const Vector2 a(uniform(rng, 1.5, X - 1.5), a_y);
     const bool along_x = chance(rng, 0.5);
     const Vector2 b = a + (along_x ? Vector2(uniform(rng, 1.5, 4.0), 0) : Vector2(0, uniform(rng, 1.5, 4.0)));
     const Rect footprint = Rect{std::min(a.x(), b.x()), std::min(a.y(), b.y()),
