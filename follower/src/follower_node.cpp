@@ -110,6 +110,7 @@ class FollowerNode {
     if (!sync_.addScan(std::move(scan))) {
       ROS_WARN_THROTTLE(5.0, "[%s] scan at %.3f s is older than the previous one: dropped",
                         config_.robot_id.c_str(), msg->header.stamp.toSec());
+      acknowledge(msg->header.stamp);  // consumed: a lockstep player goes on
     }
     processReady();
     if (sync_.droppedScans() > reported_dropped_) {
