@@ -42,9 +42,14 @@ class NoisyOdometry {
     const Pose2 increment = T_map_previous.inverse() * T_map_current;
     const double d = increment.translation().norm();
     const double a = std::abs(yawOf(increment));
-    const Pose2 noisy = makePose2(increment.translation().x() * (1.0 + 0.02 * noise(rng_)),
-                                  increment.translation().y() + 0.01 * d * noise(rng_),
-                                  yawOf(increment) + (0.02 * a + 0.01 * d) * noise(rng_));
+    // One draw per statement, in gcc's order: a call's arguments are evaluated in an order of
+    // the compiler's choosing, and the odometry must not depend on it.
+    const double yaw_noise = noise(rng_);
+    const double y_noise = noise(rng_);
+    const double x_noise = noise(rng_);
+    const Pose2 noisy = makePose2(increment.translation().x() * (1.0 + 0.02 * x_noise),
+                                  increment.translation().y() + 0.01 * d * y_noise,
+                                  yawOf(increment) + (0.02 * a + 0.01 * d) * yaw_noise);
     T_odom_base_ = T_odom_base_ * noisy;
     return T_odom_base_;
   }
