@@ -12,6 +12,7 @@ import unittest
 
 import rospy
 import rostest
+from feed_helpers import publish_straight_drive, wait_for
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, LaserScan
@@ -46,12 +47,7 @@ class FollowerLateMount(unittest.TestCase):
         self.tf_static = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
 
     def wait_for(self, condition, what, timeout_s=20.0):
-        deadline = time.time() + timeout_s
-        while time.time() < deadline and not rospy.is_shutdown():
-            if condition():
-                return
-            time.sleep(0.02)
-        self.fail("timed out waiting for " + what)
+        wait_for(self, condition, what, timeout_s)
 
     def send_scan(self, stamp_s):
         x = 0.2 * (stamp_s - 100.0)
@@ -69,20 +65,7 @@ class FollowerLateMount(unittest.TestCase):
                       "follower_node to subscribe", 30.0)
         # Driving along x at 0.2 m/s from 100 s to 100.7 s (not much longer: the node drops a
         # scan that waits more than 1 s behind the newest odometry).
-        for i in range(71):
-            stamp = rospy.Time.from_sec(100.0 + 0.01 * i)
-            odom = Odometry()
-            odom.header.stamp = stamp
-            odom.header.frame_id = ROBOT + "/odom"
-            odom.pose.pose.position.x = 0.002 * i
-            odom.pose.pose.orientation.w = 1.0
-            self.odom.publish(odom)
-            imu = Imu()
-            imu.header.stamp = stamp
-            imu.header.frame_id = ROBOT + "/base_link"
-            imu.orientation.w = 1.0
-            imu.linear_acceleration.z = 9.81
-            self.imu.publish(imu)
+        publish_straight_drive(self.odom, self.imu, ROBOT, 100.0, 71)
         time.sleep(0.5)
         early = [100.1, 100.2, 100.3, 100.4, 100.5]
         for stamp_s in early:

@@ -17,6 +17,7 @@ import unittest
 
 import rospy
 import rostest
+from feed_helpers import publish_straight_drive, wait_for
 import sensor_msgs.point_cloud2 as point_cloud2
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
@@ -70,12 +71,7 @@ class LeaderBadInput(unittest.TestCase):
             self.warnings.append(msg.msg)
 
     def wait_for(self, condition, what, timeout_s=20.0):
-        deadline = time.time() + timeout_s
-        while time.time() < deadline and not rospy.is_shutdown():
-            if condition():
-                return
-            time.sleep(0.02)
-        self.fail("timed out waiting for " + what)
+        wait_for(self, condition, what, timeout_s)
 
     def cloud(self, stamp_s, frame=LIDAR, points=None, fields=None):
         header = Header(stamp=rospy.Time.from_sec(stamp_s), frame_id=frame)
@@ -105,20 +101,7 @@ class LeaderBadInput(unittest.TestCase):
         self.tf_static.publish(TFMessage([mount]))
         # Driving along x at 0.2 m/s from 100 s to 102 s (a standing robot's turns are not
         # looked at: the motion filter keeps the last one's result).
-        for i in range(201):
-            stamp = rospy.Time.from_sec(100.0 + 0.01 * i)
-            odom = Odometry()
-            odom.header.stamp = stamp
-            odom.header.frame_id = ROBOT + "/odom"
-            odom.pose.pose.position.x = 0.002 * i
-            odom.pose.pose.orientation.w = 1.0
-            self.odom.publish(odom)
-            imu = Imu()
-            imu.header.stamp = stamp
-            imu.header.frame_id = ROBOT + "/base_link"
-            imu.orientation.w = 1.0
-            imu.linear_acceleration.z = 9.81
-            self.imu.publish(imu)
+        publish_straight_drive(self.odom, self.imu, ROBOT, 100.0, 201)
         time.sleep(0.5)
 
         self.send(self.cloud(100.1, frame=ROBOT + "/nowhere"), expect_pose=False)

@@ -13,6 +13,7 @@ import unittest
 
 import rospy
 import rostest
+from feed_helpers import wait_for
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Quaternion
 from rosgraph_msgs.msg import Log
 
@@ -35,12 +36,7 @@ class RampGoalRelay(unittest.TestCase):
                                           queue_size=1, latch=True) for r in ("leader", "follower")}
 
     def wait_for(self, condition, what, timeout_s=20.0):
-        deadline = time.time() + timeout_s
-        while time.time() < deadline and not rospy.is_shutdown():
-            if condition():
-                return
-            time.sleep(0.05)
-        self.fail("timed out waiting for " + what)
+        wait_for(self, condition, what, timeout_s, poll_s=0.05)
 
     def goal(self, frame, x, y, yaw):
         msg = PoseStamped()

@@ -1,0 +1,34 @@
+"""What the rostest checkers that feed a node by hand share (imported from their folder)."""
+import time
+
+import rospy
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Imu
+
+
+def wait_for(test, condition, what, timeout_s=20.0, poll_s=0.02):
+    """Polls `condition` until it holds; fails `test` naming `what` after `timeout_s` wall time."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline and not rospy.is_shutdown():
+        if condition():
+            return
+        time.sleep(poll_s)
+    test.fail("timed out waiting for " + what)
+
+
+def publish_straight_drive(odom_pub, imu_pub, robot, start_s, samples, dt_s=0.01, speed_mps=0.2):
+    """Wheel odometry along x at `speed_mps` and a level IMU, `samples` of each from `start_s`."""
+    for i in range(samples):
+        stamp = rospy.Time.from_sec(start_s + dt_s * i)
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = robot + "/odom"
+        odom.pose.pose.position.x = speed_mps * dt_s * i
+        odom.pose.pose.orientation.w = 1.0
+        odom_pub.publish(odom)
+        imu = Imu()
+        imu.header.stamp = stamp
+        imu.header.frame_id = robot + "/base_link"
+        imu.orientation.w = 1.0
+        imu.linear_acceleration.z = 9.81
+        imu_pub.publish(imu)
