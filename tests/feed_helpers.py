@@ -16,14 +16,16 @@ def wait_for(test, condition, what, timeout_s=20.0, poll_s=0.02):
     test.fail("timed out waiting for " + what)
 
 
-def publish_straight_drive(odom_pub, imu_pub, robot, start_s, samples, dt_s=0.01, speed_mps=0.2):
-    """Wheel odometry along x at `speed_mps` and a level IMU, `samples` of each from `start_s`."""
+def publish_straight_drive(odom_pub, imu_pub, robot, start_s, samples, dt_s=0.01, speed_mps=0.2,
+                           x0_m=0.0):
+    """Wheel odometry along x at `speed_mps` from `x0_m` and a level IMU, `samples` of each from
+    `start_s`."""
     for i in range(samples):
         stamp = rospy.Time.from_sec(start_s + dt_s * i)
         odom = Odometry()
         odom.header.stamp = stamp
         odom.header.frame_id = robot + "/odom"
-        odom.pose.pose.position.x = speed_mps * dt_s * i
+        odom.pose.pose.position.x = x0_m + speed_mps * dt_s * i
         odom.pose.pose.orientation.w = 1.0
         odom_pub.publish(odom)
         imu = Imu()

@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """rostest node: follower_node holds the scans that arrive before its lidar mount is known.
 
-Feeds /follower/{scan,odom,imu} and /tf_static by hand (no simulator): five scans, each
-acknowledged on frame_done, before /tf_static says where the lidar is; then the mount and one
-more scan. Every one of the six scans must give a pose, in stamp order: none is dropped.
+Feeds /follower/{scan,odom,imu} and /tf_static by hand (no simulator): 2 s of odometry, IMU and
+20 scans, each scan acknowledged on frame_done, before /tf_static says where the lidar is; then
+the mount and one more scan. Every one of the 21 scans must give a pose, in stamp order: none
+is dropped.
 """
 import math
 import sys
@@ -63,12 +64,15 @@ class FollowerLateMount(unittest.TestCase):
         self.wait_for(lambda: self.scan.get_num_connections() > 0 and
                       self.odom.get_num_connections() > 0 and self.imu.get_num_connections() > 0,
                       "follower_node to subscribe", 30.0)
-        # Driving along x at 0.2 m/s from 100 s to 100.7 s (not much longer: the node drops a
-        # scan that waits more than 1 s behind the newest odometry).
-        publish_straight_drive(self.odom, self.imu, ROBOT, 100.0, 71)
-        time.sleep(0.5)
-        early = [100.1, 100.2, 100.3, 100.4, 100.5]
-        for stamp_s in early:
+        # 2 s of driving along x at 0.2 m/s, a scan every 0.1 s among the odometry and IMU, all
+        # before the mount: longer than the 1 s of odometry the node keeps behind the newest,
+        # so a node that held only the scans would lose the first ones.
+        early = []
+        for step in range(20):
+            start_s = 100.0 + 0.1 * step
+            publish_straight_drive(self.odom, self.imu, ROBOT, start_s, 10, x0_m=0.2 * (start_s - 100.0))
+            stamp_s = round(start_s + 0.1, 3)
+            early.append(stamp_s)
             self.send_scan(stamp_s)
         time.sleep(0.3)
         self.assertEqual(self.poses, [], "a pose before the lidar mount was known")
@@ -80,9 +84,10 @@ class FollowerLateMount(unittest.TestCase):
         mount.transform.rotation.w = 1.0
         self.tf_static.publish(TFMessage([mount]))
         time.sleep(0.5)  # the node's tf listener hears it
-        self.send_scan(100.6)
-        self.wait_for(lambda: len(self.poses) >= 6, "six poses")
-        self.assertEqual([round(p, 3) for p in self.poses], early + [100.6])
+        publish_straight_drive(self.odom, self.imu, ROBOT, 102.0, 11, x0_m=0.4)
+        self.send_scan(102.1)
+        self.wait_for(lambda: len(self.poses) >= len(early) + 1, "%d poses" % (len(early) + 1))
+        self.assertEqual([round(p, 3) for p in self.poses], early + [102.1])
 
 
 if __name__ == "__main__":

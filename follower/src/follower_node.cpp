@@ -31,6 +31,7 @@
 #include <cmath>
 #include <deque>
 #include <optional>
+#include <variant>
 
 namespace mlm::follower {
 namespace topics {
@@ -79,23 +80,41 @@ class FollowerNode {
 
   void onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
     if (!lidar_mount_ && !lookUpLidarMount(msg->header)) {
-      // Held, not dropped: a replayed bag's first scans may come before its /tf_static, and a
-      // map that starts later than the robot does is placed wrong.
-      if (scans_before_mount_.size() == kMaxScansBeforeMount) {
-        scans_before_mount_.pop_front();
-        ROS_WARN_THROTTLE(5.0, "[%s] still no lidar mount after %zu scans: the oldest is dropped",
-                          config_.robot_id.c_str(), kMaxScansBeforeMount);
-      }
-      scans_before_mount_.push_back(msg);
+      hold(msg);
       acknowledge(msg->header.stamp);  // consumed: lockstep goes on
       return;
     }
-    while (!scans_before_mount_.empty()) {
-      const sensor_msgs::LaserScan::ConstPtr held = scans_before_mount_.front();
-      scans_before_mount_.pop_front();
-      addScan(held);
-    }
+    releaseHeld();
     addScan(msg);
+  }
+
+  // Until the lidar mount is known, scans, odometry and IMU are held in arrival order (a
+  // replayed bag's first scans may come before its /tf_static, and a map that starts later than
+  // the robot did is placed wrong), then fed on as if the mount had been known all along.
+  using HeldMessage = std::variant<sensor_msgs::LaserScan::ConstPtr, nav_msgs::Odometry::ConstPtr,
+                                   sensor_msgs::Imu::ConstPtr>;
+
+  void hold(HeldMessage msg) {
+    if (held_before_mount_.size() == kMaxHeldBeforeMount) {
+      held_before_mount_.pop_front();
+      ROS_WARN_THROTTLE(5.0, "[%s] still no lidar mount after %zu messages: the oldest is dropped",
+                        config_.robot_id.c_str(), kMaxHeldBeforeMount);
+    }
+    held_before_mount_.push_back(std::move(msg));
+  }
+
+  void releaseHeld() {
+    std::deque<HeldMessage> held;
+    held.swap(held_before_mount_);
+    for (const HeldMessage& msg : held) {
+      if (const auto* scan = std::get_if<sensor_msgs::LaserScan::ConstPtr>(&msg)) {
+        addScan(*scan);
+      } else if (const auto* odom = std::get_if<nav_msgs::Odometry::ConstPtr>(&msg)) {
+        addOdometry(*odom);
+      } else {
+        addImu(std::get<sensor_msgs::Imu::ConstPtr>(msg));
+      }
+    }
   }
 
   void addScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
@@ -124,12 +143,28 @@ class FollowerNode {
   }
 
   void onOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
+    if (!lidar_mount_) {
+      hold(msg);
+      return;
+    }
+    addOdometry(msg);
+  }
+
+  void addOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
     sync_.addOdometry(msg->header.stamp.toSec(),
                       toPose2(ros_conversions::fromPoseMsg(msg->pose.pose)));
     processReady();
   }
 
   void onImu(const sensor_msgs::Imu::ConstPtr& msg) {
+    if (!lidar_mount_) {
+      hold(msg);
+      return;
+    }
+    addImu(msg);
+  }
+
+  void addImu(const sensor_msgs::Imu::ConstPtr& msg) {
     sync_.addAttitude(msg->header.stamp.toSec(), attitudeFromImuMsg(*msg, gyro_yaw_));
     processReady();
   }
@@ -164,11 +199,11 @@ class FollowerNode {
       mapper_.emplace(config_.mapper);
       lidar_mount_ = true;
     } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "[%s] no tf %s -> %s yet (%s): scans are held (the last %zu) "
-                        "for the robot's static transform (robot_state_publisher or the "
-                        "simulator)",
+      ROS_WARN_THROTTLE(5.0, "[%s] no tf %s -> %s yet (%s): scans, odometry and IMU are held "
+                        "(the last %zu) for the robot's static transform "
+                        "(robot_state_publisher or the simulator)",
                         config_.robot_id.c_str(), config_.base_frame.c_str(),
-                        header.frame_id.c_str(), e.what(), kMaxScansBeforeMount);
+                        header.frame_id.c_str(), e.what(), kMaxHeldBeforeMount);
     }
     return lidar_mount_;
   }
@@ -408,8 +443,9 @@ class FollowerNode {
   ScanSynchronizer sync_;
   GyroYawIntegrator gyro_yaw_;
   bool lidar_mount_ = false;
-  static constexpr std::size_t kMaxScansBeforeMount = 100;  // 10 s of a 10 Hz scanner
-  std::deque<sensor_msgs::LaserScan::ConstPtr> scans_before_mount_;
+  // About 15 s of a 10 Hz scanner, 100 Hz odometry and 200 Hz IMU.
+  static constexpr std::size_t kMaxHeldBeforeMount = 5000;
+  std::deque<HeldMessage> held_before_mount_;
   std::optional<ros::Time> final_stamp_;  // end of the simulated run, once reported
   bool final_published_ = false;
   ros::Time last_stamp_;

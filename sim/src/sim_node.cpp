@@ -15,11 +15,11 @@
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
-#include <xmlrpcpp/XmlRpcValue.h>
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Header.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <xmlrpcpp/XmlRpcValue.h>
 
 #include <cmath>
 #include <map>
@@ -215,8 +215,8 @@ class SimNode {
     if (sensors.odometry) io.odom = advertise<nav_msgs::Odometry>(ns + topics::kOdom, 100);
     if (sensors.imu) io.imu = advertise<sensor_msgs::Imu>(ns + topics::kImu, 100);
     io.ground_truth = advertise<nav_msgs::Odometry>(ns + topics::kGroundTruth, 1000);
-    io.initial_pose = advertise<geometry_msgs::PoseWithCovarianceStamped>(ns + topics::kInitialPose, 1,
-                                                                     true);
+    io.initial_pose =
+        advertise<geometry_msgs::PoseWithCovarianceStamped>(ns + topics::kInitialPose, 1, true);
     if (robot.command_driven) {
       io.cmd_vel = nh_.subscribe<geometry_msgs::Twist>(
           ns + topics::kCmdVel, 10, [this, name](const geometry_msgs::Twist::ConstPtr& msg) {
