@@ -9,8 +9,9 @@ whose origin is the robot's start pose in the world) holds as free. Passes once 
 before `max_sim_time_s` has coverage >= `min_coverage` and (`require_exploration_done`) the
 navigator has reported "exploration done" and the robot's ground truth then stood still for
 `still_s`; fails when the simulator ends or that sim time or `timeout_s` of wall time passes
-first. The check shares no code with the follower or the simulator. At 5 s of sim time it
-also sends one NaN cmd_vel (`nan_cmd_vel`): the simulator must warn, ignore it and run on.
+first. The check shares no code with the follower or the simulator. From 5 s of sim time,
+once the simulator is connected to it, it also sends one NaN cmd_vel (`nan_cmd_vel`): the
+simulator must warn, ignore it and run on.
 """
 import collections
 import math
@@ -174,7 +175,9 @@ class FollowerExplores(unittest.TestCase):
         def on_status(msg):
             state["sim_done"] = state["sim_done"] or msg.done
             state["sim_time_s"] = msg.header.stamp.to_sec()
-            if state["sim_time_s"] > 5.0 and not state["nan_sent"]:
+            # Once the simulator hears our publisher: a message sent before that is lost.
+            if (state["sim_time_s"] > 5.0 and not state["nan_sent"] and
+                    nan_cmd.get_num_connections() > 0):
                 # A broken teleop's NaN command: the simulator ignores it and drives on.
                 state["nan_sent"] = True
                 nan_cmd.publish(Twist(linear=Vector3(float("nan"), 0, 0)))
@@ -213,7 +216,8 @@ class FollowerExplores(unittest.TestCase):
         rospy.Subscriber("/%s/ground_truth" % robot, Odometry, on_truth, queue_size=1000)
 
         def passed():
-            return state["covered_at_s"] is not None and (not require_done or state["stood_still"])
+            return (state["covered_at_s"] is not None and (not require_done or state["stood_still"])
+                    and (not drive_robot_gets_nan or state["nan_warned"]))
 
         wall_start = time.time()
         while not rospy.is_shutdown() and not passed() and not state["sim_done"]:
@@ -232,6 +236,8 @@ class FollowerExplores(unittest.TestCase):
         self.assertIsNotNone(state["covered_at_s"], "below %.0f %% by %.0f s sim time: %s" % (
             100 * min_coverage, max_sim_time_s, summary))
         if drive_robot_gets_nan:
+            self.assertTrue(state["nan_sent"], "the simulator never subscribed to our cmd_vel: "
+                            "no NaN command sent: %s" % summary)
             self.assertTrue(state["nan_warned"], "no warning for a NaN cmd_vel: %s" % summary)
         if require_done:
             self.assertTrue(state["stood_still"], "exploration not reported done, or the robot "
