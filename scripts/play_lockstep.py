@@ -121,13 +121,6 @@ def main():
             rospy.logfatal("play_lockstep: %s holds no %s", args.bag, ", ".join(missing))
             sys.exit(1)
         clock = rospy.Publisher("/clock", Clock, queue_size=10)
-        publishers = {}
-        # One pass to learn each topic's message class (the bag carries their definitions).
-        for topic in info:
-            for _, msg, _ in bag.read_messages(topics=[topic]):
-                publishers[topic] = rospy.Publisher(topic, type(msg), queue_size=1000,
-                                                    latch=topic in latched)
-                break
         # In stamp order, not in the order the recorder happened to receive them: a frame's
         # odometry may reach the bag after the next scan, and the scan before it would wait for
         # it. Each latched topic's first message goes out first, as a latching publisher would
@@ -135,6 +128,12 @@ def main():
         messages = sorted(((stamp_of(msg, t), i, topic, msg, t)
                            for i, (topic, msg, t) in enumerate(bag.read_messages())),
                           key=lambda m: (m[0], m[1]))
+        # A publisher per topic, of the message class the bag carries the definition of.
+        publishers = {}
+        for _, _, topic, msg, _ in messages:
+            if topic not in publishers:
+                publishers[topic] = rospy.Publisher(topic, type(msg), queue_size=1000,
+                                                    latch=topic in latched)
         first_latched = {}
         for _, i, topic, msg, _ in messages:
             if topic in latched and topic not in first_latched:
