@@ -18,6 +18,7 @@ add_library(mlm_sim_core
   src/noise.cpp
   src/robot_motion.cpp
   src/simulator.cpp
+  src/link_model.cpp
   src/node_config.cpp)
 target_include_directories(mlm_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(embree 3 REQUIRED)
@@ -32,6 +33,7 @@ mlm_add_gtest(camera_test mlm_sim_core)
 mlm_add_gtest(random_world_test mlm_sim_core)
 mlm_add_gtest(noise_test mlm_sim_core)
 mlm_add_gtest(simulator_test mlm_sim_core)
+mlm_add_gtest(link_model_test mlm_sim_core)
 
 # The ROS node (sim_node) is added below.
 add_library(mlm_sim_ros src/ros_conversions.cpp)

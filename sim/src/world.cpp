@@ -4,6 +4,8 @@
 #include "multilevel_mapping/sim/robot_motion.hpp"
 #include "world_checks.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -360,6 +362,65 @@ RobotSpec readRobot(ConfigReader& reader, const World& world) {
   return robot;
 }
 
+LinkSpec readLink(ConfigReader& reader, const World& world) {
+  LinkSpec link;
+  std::array<double, 3> base{};
+  if (!reader.has("base_station")) reader.fail("base_station", "required key is missing");
+  reader.getArray("base_station", base);
+  link.base_station_m = Vector3(base[0], base[1], base[2]);
+  reader.get("antenna_height_m", link.antenna_height_m);
+  reader.get("tx_power_dbm", link.tx_power_dbm);
+  reader.get("sensitivity_dbm", link.sensitivity_dbm);
+  reader.get("path_loss_1m_db", link.path_loss_1m_db);
+  reader.get("path_loss_exponent", link.path_loss_exponent);
+  reader.get("wall_loss_db", link.wall_loss_db);
+  reader.get("floor_loss_db", link.floor_loss_db);
+  reader.get("drop_probability", link.drop_probability);
+  reader.get("fade_margin_db", link.fade_margin_db);
+  reader.get("latency_s", link.latency_s);
+  reader.get("latency_jitter_s", link.latency_jitter_s);
+  const auto outages = entries(reader, "outages", false);
+  reader.rejectUnknownKeys();
+  const auto finite = [&](const char* key, double value) {
+    if (!std::isfinite(value)) reader.fail(key, "must be a finite number");
+  };
+  for (int i = 0; i < 3; ++i) finite("base_station", base[static_cast<std::size_t>(i)]);
+  for (const auto& [key, value] :
+       {std::pair<const char*, double>{"antenna_height_m", link.antenna_height_m},
+        {"tx_power_dbm", link.tx_power_dbm}, {"sensitivity_dbm", link.sensitivity_dbm},
+        {"path_loss_1m_db", link.path_loss_1m_db}}) {
+    finite(key, value);
+  }
+  for (const auto& [key, value] :
+       {std::pair<const char*, double>{"path_loss_exponent", link.path_loss_exponent},
+        {"wall_loss_db", link.wall_loss_db}, {"floor_loss_db", link.floor_loss_db},
+        {"fade_margin_db", link.fade_margin_db}, {"latency_s", link.latency_s},
+        {"latency_jitter_s", link.latency_jitter_s}}) {
+    if (!(value >= 0.0) || !std::isfinite(value)) reader.fail(key, "must be a finite number >= 0");
+  }
+  if (!(link.drop_probability >= 0.0 && link.drop_probability < 1.0)) {
+    reader.fail("drop_probability", "must be in [0, 1)");
+  }
+  for (ConfigReader entry : outages) {
+    LinkOutage outage;
+    outage.robot = required<std::string>(entry, "robot");
+    outage.from_s = required<double>(entry, "from_s");
+    outage.to_s = required<double>(entry, "to_s");
+    entry.rejectUnknownKeys();
+    const bool known = std::any_of(world.robots.begin(), world.robots.end(),
+                                   [&](const RobotSpec& r) { return r.name == outage.robot; });
+    if (!known) entry.fail("robot", "no robot is named \"" + outage.robot + "\"");
+    if (!std::isfinite(outage.from_s) || !(outage.from_s >= 0.0)) {
+      entry.fail("from_s", "must be a finite time >= 0");
+    }
+    if (!std::isfinite(outage.to_s) || !(outage.to_s > outage.from_s)) {
+      entry.fail("to_s", "must be a finite time after from_s");
+    }
+    link.outages.push_back(outage);
+  }
+  return link;
+}
+
 World readWorld(ConfigReader root, const std::string& source) {
   World world;
   world.source = source;
@@ -372,6 +433,11 @@ World readWorld(ConfigReader root, const std::string& source) {
   const auto pillars = entries(root, "pillars", false);
   const auto robots = entries(root, "robots", true);
   root.get("max_sim_time_s", world.max_sim_time_s);
+  std::optional<ConfigReader> link;
+  if (root.has("link")) {
+    link = root.child("link");
+    if (!link->isMap()) root.fail("link", "expected a mapping of link parameters");
+  }
   root.rejectUnknownKeys();
   if (!(world.max_sim_time_s >= 0.0)) root.fail("max_sim_time_s", "must not be negative");
   // Materials, then levels: the other entries refer to them; robots last: they check walls,
@@ -384,6 +450,7 @@ World readWorld(ConfigReader root, const std::string& source) {
   for (ConfigReader entry : boxes) world.boxes.push_back(readBox(entry, world));
   for (ConfigReader entry : pillars) world.pillars.push_back(readPillar(entry, world));
   for (ConfigReader entry : robots) world.robots.push_back(readRobot(entry, world));
+  if (link) world.link = readLink(*link, world);
   return world;
 }
 

@@ -136,6 +136,33 @@ struct Material {
 };
 
 /// A whole world as loaded and checked by `parseWorld`.
+/// A stretch of sim time in which one robot has no link to the base station at all.
+struct LinkOutage {
+  std::string robot;    ///< robot name
+  double from_s = 0.0;  ///< [s] sim time, inclusive
+  double to_s = 0.0;    ///< [s] sim time, exclusive; > from_s
+};
+
+/// The radio link between every robot and the base station (the world file's `link` key): a
+/// multi-wall path-loss model (log-distance loss plus a fixed loss per wall and per floor slab
+/// that the straight line crosses), packet loss that grows as the margin above the receiver's
+/// sensitivity shrinks, a latency, and outages. See sim/worlds/README.md.
+struct LinkSpec {
+  Vector3 base_station_m = Vector3::Zero();  ///< the base station's antenna [m]
+  double antenna_height_m = 0.3;       ///< a robot's antenna above its base_link [m]
+  double tx_power_dbm = 20.0;          ///< transmit power [dBm]
+  double sensitivity_dbm = -85.0;      ///< weakest signal still received [dBm]
+  double path_loss_1m_db = 40.0;       ///< loss at 1 m [dB] (40 dB: 2.4 GHz free space)
+  double path_loss_exponent = 2.0;     ///< loss grows by 10 n dB per decade of distance
+  double wall_loss_db = 5.0;           ///< per wall, box or pillar crossed [dB]
+  double floor_loss_db = 15.0;         ///< per floor slab crossed [dB]
+  double drop_probability = 0.0;       ///< packets lost on a good link, in [0, 1)
+  double fade_margin_db = 6.0;         ///< below this margin the loss grows linearly to 1 [dB]
+  double latency_s = 0.02;             ///< one-way delay [s]
+  double latency_jitter_s = 0.0;       ///< plus a uniform delay in [0, jitter) [s]
+  std::vector<LinkOutage> outages;
+};
+
 struct World {
   std::string name;    ///< world name
   std::string source;  ///< file (or other source) it came from, for messages
@@ -149,6 +176,8 @@ struct World {
   /// A run ends at this sim time at the latest (0: no limit). Routes driven by cmd_vel never
   /// end, so a world of only such robots needs it to end by itself [s].
   double max_sim_time_s = 0.0;
+  /// The robot <-> base station link; nullopt: no link model, everything arrives at once.
+  std::optional<LinkSpec> link;
 
   /// The level with this id; nullptr when there is none.
   const LevelSpec* findLevel(LevelId id) const;
