@@ -25,7 +25,7 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 
 add_message_files(DIRECTORY msg FILES EdgeFeatures.msg ImageBox.msg ImageBoxArray.msg LevelGrid.msg
-                  LineFeature.msg MergeStatus.msg RampDetection.msg RampDetections.msg
+                  LineFeature.msg LinkAck.msg LinkPacket.msg LinkUplink.msg MergeStatus.msg RampDetection.msg RampDetections.msg
                   SimStatus.msg SurfaceRamp.msg SurfaceRamps.msg Timing.msg)
 generate_messages(DEPENDENCIES std_msgs nav_msgs geometry_msgs)
 

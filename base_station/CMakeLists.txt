@@ -27,7 +27,7 @@ mlm_add_gtest(figures_test mlm_base_station_core ${OpenCV_LIBS})
 target_include_directories(figures_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(base_station_node src/base_station_node.cpp src/robot_localization_ros.cpp)
-target_link_libraries(base_station_node PRIVATE mlm_base_station_core mlm_follower_ros mlm_ros_common)
+target_link_libraries(base_station_node PRIVATE mlm_base_station_core mlm_follower_ros mlm_ros_common mlm_link_ros)
 mlm_target_options(base_station_node)
 include(cmake/map_alignment.cmake)
 include(cmake/mcl.cmake)

@@ -19,7 +19,7 @@ mlm_add_gtest(config_test mlm_common yaml-cpp)
 # mlm_link: what crosses the robot -> base station link: grid increments (zlib) and
 # store-and-forward (sequence numbers, acknowledgements, an on-disk queue, duplicate discarding).
 find_package(ZLIB REQUIRED)
-add_library(mlm_link src/grid_delta.cpp src/store_forward.cpp)
+add_library(mlm_link src/grid_delta.cpp src/store_forward.cpp src/link_config.cpp)
 target_include_directories(mlm_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_link PUBLIC mlm_common PRIVATE ZLIB::ZLIB)
 mlm_target_options(mlm_link)
@@ -34,3 +34,9 @@ target_link_libraries(mlm_ros_common PUBLIC mlm_common ${catkin_LIBRARIES})
 add_dependencies(mlm_ros_common ${PROJECT_NAME}_generate_messages_cpp)
 mlm_target_options(mlm_ros_common)
 mlm_add_gtest(ros_conversions_test mlm_ros_common)
+
+# mlm_link_ros: mlm_link on ROS topics (LinkSender for robots, LinkReceiver for the base station).
+add_library(mlm_link_ros ros/src/link_ros.cpp)
+target_link_libraries(mlm_link_ros PUBLIC mlm_ros_common mlm_link)
+add_dependencies(mlm_link_ros ${PROJECT_NAME}_generate_messages_cpp)
+mlm_target_options(mlm_link_ros)

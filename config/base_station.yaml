@@ -1,6 +1,9 @@
 # base_station_node: private parameters (loaded into ~). Unknown keys are an error.
 robots: [follower]            # robot namespaces to listen to
 leaders: []                   # those in the paper's leader role (report.json's paper_tables)
+linked_robots: []             # those whose grids and poses come over the store-and-forward link
+link_via_relay: true          # link topics ~link/<robot>/{uplink,ack} (sim_node's relay); false:
+                              # /<robot>/link/{uplink,downlink}, straight from the robot
 map_frame: map
 # output_dir: output/run      # set by the launch file
 # world: ""                   # world name for report.json; default: from /sim/status

@@ -98,3 +98,12 @@ navigation:                   # frontier exploration, A* to goals, pure pursuit 
     goal_tolerance_m: 0.1     # reached within this of the path's end [m]
     yaw_tolerance_rad: 0.1    # and within this of a goal's heading [rad]
     blocked_check_m: 1.5      # path length ahead checked against the cost map [m]
+link:                         # store-and-forward of grids and poses to the base station
+  enabled: false              # true: also send them on link/uplink (the base station's linked_robots)
+  queue_dir: ""               # on-disk queue, resumed after a restart ("": memory only)
+  resend_after_s: 2.0         # resend what is not acknowledged after this [s]
+  max_resend_after_s: 30.0    # each further resend waits twice as long, up to this [s]
+  max_queue_mb: 64            # bound on the queue; the oldest poses go first above it [MiB]
+  snapshot_above_kb: 512      # a grid goes whole once this much of its level waits [KiB]
+  wait_for_downlink: false    # wait for each frame's acknowledgements (sim_node's relay, lockstep)
+  downlink_wait_s: 2.0        # wall time to wait for them [s]

@@ -13,6 +13,9 @@ realtime_factor: 0.0          # without lockstep: sim seconds per wall second (0
 progress_period_s: 2.0        # wall time between progress lines [s]
 max_sim_time_s: 0.0           # end the run at this sim time (0: at the world's max_sim_time_s, if
                               # it sets one, else when every waypoint route is done)
+link_robots: []               # robots whose link to the base station the sim relays through the
+                              # world's link model (their link/enabled, the base station's
+                              # linked_robots); lockstep waits for both directions
 sim:
   dt_s: 0.1                   # simulation step = scan period [s]
   lidar2d:                    # 2D LiDAR (like a Hokuyo UTM-30LX)

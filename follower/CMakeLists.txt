@@ -7,7 +7,7 @@ add_library(mlm_follower_core
   src/follower_mapper.cpp
   src/node_config.cpp)
 target_include_directories(mlm_follower_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mlm_follower_core PUBLIC mlm_common mlm_scan_filter mlm_navigation)
+target_link_libraries(mlm_follower_core PUBLIC mlm_common mlm_link mlm_scan_filter mlm_navigation)
 mlm_target_options(mlm_follower_core)
 
 mlm_add_gtest(scan_sync_test mlm_follower_core)
@@ -22,7 +22,7 @@ target_link_libraries(mlm_follower_ros PUBLIC mlm_follower_core mlm_ros_common)
 mlm_target_options(mlm_follower_ros)
 
 add_executable(follower_node src/follower_node.cpp)
-target_link_libraries(follower_node PRIVATE mlm_follower_core mlm_follower_ros mlm_ros_common)
+target_link_libraries(follower_node PRIVATE mlm_follower_core mlm_follower_ros mlm_ros_common mlm_link_ros)
 mlm_target_options(follower_node)
 
 # Separate libraries, each in its own file, so that CGAL and Ceres stay out of the core's TUs.

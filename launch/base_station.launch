@@ -8,6 +8,8 @@
   <arg name="localized_robots" default="[follower]"/>
   <!-- robots in the paper's leader role (3D LiDAR), for report.json's paper_tables -->
   <arg name="leaders" default="[]"/>
+  <!-- Robots whose grids and poses come over the store-and-forward link -->
+  <arg name="linked_robots" default="[]"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/run"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="config" default="$(find multilevel_mapping)/config/base_station.yaml"/>
@@ -18,6 +20,7 @@
     <rosparam command="load" file="$(arg config)"/>
     <rosparam param="robots" subst_value="true">$(arg robots)</rosparam>
     <rosparam param="leaders" subst_value="true">$(arg leaders)</rosparam>
+    <rosparam param="linked_robots" subst_value="true">$(arg linked_robots)</rosparam>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="localization/level_layout_file" value="$(arg level_layout_file)"/>

@@ -23,6 +23,12 @@
   <arg name="levels_from_leader" value="$(eval arg('leader') and not arg('levels_from_world'))"/>
   <arg name="lockstep" default="$(eval not arg('rviz'))"/>
   <arg name="realtime_factor" default="$(eval 1.0 if arg('rviz') else 0.0)"/>
+  <!-- link:=true: the follower sends its grids and poses to the base station over the
+       store-and-forward link, which sim_node relays through the world's link model (a perfect
+       link when the world has none); link_queue_dir keeps the follower's queue on disk -->
+  <arg name="link" default="false"/>
+  <arg name="link_queue_dir" default=""/>
+  <arg name="linked" value="$(eval '[follower]' if arg('link') else '[]')"/>
   <!-- Nodes the first frame waits for besides the pipeline, e.g. "[/recorder]" (record.launch) -->
   <arg name="wait_for_nodes" default="[]"/>
 
@@ -34,10 +40,14 @@
     <arg name="lockstep_acks" value="$(eval '[/follower/frame_done, /leader/frame_done, /base_station/frame_done]' if arg('leader') else '[/follower/frame_done, /base_station/frame_done]')"/>
     <arg name="wait_for_topics" value="$(eval '[/follower/ground_truth, /leader/points]' if arg('leader') else '[/follower/ground_truth]')"/>
     <arg name="wait_for_nodes" value="$(arg wait_for_nodes)"/>
+    <arg name="link_robots" value="$(arg linked)"/>
   </include>
   <include file="$(find multilevel_mapping)/launch/follower.launch">
     <arg name="robot" value="follower"/>
     <arg name="drive" value="$(arg drive)"/>
+    <arg name="link" value="$(arg link)"/>
+    <arg name="link_queue_dir" value="$(arg link_queue_dir)"/>
+    <arg name="wait_for_downlink" value="$(eval arg('link') and arg('lockstep'))"/>
   </include>
   <include if="$(arg leader)" file="$(find multilevel_mapping)/launch/leader.launch">
     <arg name="robot" value="leader"/>
@@ -47,6 +57,7 @@
     <arg name="robots" value="$(arg robots)"/>
     <arg name="localized_robots" value="$(arg robots)"/>
     <arg name="leaders" value="$(eval '[leader]' if arg('leader') else '[]')"/>
+    <arg name="linked_robots" value="$(arg linked)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="level_layout_file" value="$(eval '' if arg('levels_from_leader') else arg('world_file'))"/>

@@ -4,11 +4,19 @@
   <arg name="config" default="$(find multilevel_mapping)/config/follower.yaml"/>
   <!-- true: the follower drives itself by cmd_vel (frontier exploration, ramp goals) -->
   <arg name="drive" default="false"/>
+  <!-- true: grids and poses also go to the base station over the store-and-forward link;
+       link_queue_dir keeps its queue on disk; wait_for_downlink for sim_node's lockstep relay -->
+  <arg name="link" default="false"/>
+  <arg name="link_queue_dir" default=""/>
+  <arg name="wait_for_downlink" default="false"/>
   <group ns="$(arg robot)">
     <node pkg="multilevel_mapping" type="follower_node" name="follower_node" output="screen">
       <rosparam command="load" file="$(arg config)"/>
       <param name="robot_id" value="$(arg robot)"/>
       <param name="drive" value="$(arg drive)"/>
+      <param name="link/enabled" value="$(arg link)"/>
+      <param name="link/queue_dir" value="$(arg link_queue_dir)"/>
+      <param name="link/wait_for_downlink" value="$(arg wait_for_downlink)"/>
     </node>
   </group>
 </launch>

@@ -12,6 +12,8 @@
   <arg name="wait_for_nodes" default="[]"/>
   <!-- Acknowledgement topics lockstep waits on; [] means /<robot>/frame_done of every robot -->
   <arg name="lockstep_acks" default="[]"/>
+  <!-- Robots whose link to the base station the sim relays through the world's link model -->
+  <arg name="link_robots" default="[]"/>
   <arg name="config" default="$(find multilevel_mapping)/config/sim.yaml"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="multilevel_mapping" type="sim_node" name="sim" output="screen">
@@ -23,5 +25,6 @@
     <rosparam param="wait_for_topics" subst_value="true">$(arg wait_for_topics)</rosparam>
     <rosparam param="wait_for_nodes" subst_value="true">$(arg wait_for_nodes)</rosparam>
     <rosparam param="lockstep_acks" subst_value="true">$(arg lockstep_acks)</rosparam>
+    <rosparam param="link_robots" subst_value="true">$(arg link_robots)</rosparam>
   </node>
 </launch>

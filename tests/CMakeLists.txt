@@ -52,6 +52,9 @@ mlm_add_gtest(config_files_test mlm_sim_core mlm_follower_core mlm_leader_core m
 # The pipeline on a recorded bag instead of the simulator.
 add_test(NAME replay_test COMMAND ${PROJECT_SOURCE_DIR}/tests/replay_test.sh ${CMAKE_BINARY_DIR})
 
+# Store-and-forward: a lossy link and a 60 s outage lose no map data (maps equal bit for bit).
+add_test(NAME link_outage_test COMMAND ${PROJECT_SOURCE_DIR}/tests/link_outage_test.sh ${CMAKE_BINARY_DIR})
+
 # The leader's pipeline on mezzanine without ROS: odometry ATE and the 2.5D map's figures.
 add_test(NAME leader_map_offline_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_map_offline_test.sh ${CMAKE_BINARY_DIR})

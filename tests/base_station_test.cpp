@@ -99,12 +99,51 @@ TEST(BaseStation, ExportsMapsTrajectoriesAndAReportOfWhatWasMeasured) {
   }
   EXPECT_EQ(report["robots"]["follower"]["levels_visited"][0].as<int>(), 0);
   EXPECT_EQ(report["bytes_sent"]["follower"].as<int>(), 1234);
+  EXPECT_FALSE(report["link"].IsDefined());  // no robot used the link
   EXPECT_DOUBLE_EQ(report["timings_ms"]["follower_scan"]["median"].as<double>(), 2.0);
 
   const LoadedMap map = readMap((dir / "map_level_0.yaml").string());
   const auto cell = map.grid.cellAt(Vector2(2.0 + 0.5, 1.0 + 0.525));
   ASSERT_TRUE(cell.has_value());
   EXPECT_EQ(map.grid.state(*cell), CellState::kOccupied);
+}
+
+// Over a lossy link a resent pose comes after newer ones: it takes its place in time. The link's
+// figures go to report.json's `link`.
+TEST(BaseStation, LatePosesTakeTheirPlaceAndTheLinkIsReported) {
+  BaseStation station{BaseStationConfig{}};
+  station.setRobotPose("follower", makePose3(Vector3(0.0, 0.0, 0.0), 0, 0, 0));
+  station.updateGrid("follower", 0, markedGrid(0, 0.0));
+  for (int i = 0; i < 10; ++i) {
+    station.addGroundTruth("follower", 0.1 * i, makePose3(Vector3(0.1 * i, 0.0, 0.0), 0, 0, 0));
+  }
+  for (int i : {0, 1, 2, 5, 6, 3, 7, 4, 8, 9}) {
+    station.addEstimate("follower", 0.1 * i, makePose3(Vector3(0.1 * i, 0.0, 0.0), 0, 0, 0));
+  }
+  BaseStation::LinkFigures link;
+  link.robot_bytes_sent = 5000;
+  link.bytes_received = 4000;
+  link.packets_resent = 12;
+  link.duplicates = 3;
+  link.raw_sensor_bytes = 50000;
+  link.duration_s = 10.0;
+  station.setLinkFigures("follower", link);
+  const fs::path dir = freshDir("link");
+  RunInfo info;
+  station.exportRun(dir.string(), info);
+  const Trajectory estimate = readTum((dir / "trajectories/follower_estimate.tum").string());
+  ASSERT_EQ(estimate.size(), 10u);
+  for (std::size_t i = 1; i < estimate.size(); ++i) EXPECT_LT(estimate[i - 1].stamp_s, estimate[i].stamp_s);
+  const YAML::Node report = YAML::LoadFile((dir / "report.json").string());
+  EXPECT_NEAR(report["robots"]["follower"]["ate_rmse_m"]["xyz"].as<double>(), 0.0, 1e-12);
+  const YAML::Node figures = report["link"]["follower"];
+  EXPECT_EQ(figures["bytes_sent"].as<int>(), 5000);
+  EXPECT_EQ(figures["bytes_received"].as<int>(), 4000);
+  EXPECT_EQ(figures["packets_resent"].as<int>(), 12);
+  EXPECT_EQ(figures["duplicates_discarded"].as<int>(), 3);
+  EXPECT_EQ(figures["raw_scan_bytes"].as<int>(), 50000);
+  EXPECT_DOUBLE_EQ(figures["bytes_sent_per_s"].as<double>(), 500.0);
+  EXPECT_DOUBLE_EQ(figures["sent_over_raw"].as<double>(), 0.1);
 }
 
 TEST(BaseStation, ALevelTooLargeToMergeKeepsItsPreviousMerge) {

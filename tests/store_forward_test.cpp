@@ -62,7 +62,7 @@ TEST(Packet, RoundTripsAndRejectsCorruption) {
 }
 
 TEST(OutboundQueue, NumbersResendsAndForgetsWhatIsAcknowledged) {
-  OutboundQueue queue(OutboundQueue::Options{"", 1u << 20, 2.0});
+  OutboundQueue queue(OutboundQueue::Options{"", 1u << 20, 2.0, 30.0});
   EXPECT_EQ(queue.push(PacketKind::kStandalone, "pose", 0, 0.0, bytesOf("a")), 1u);
   EXPECT_EQ(queue.push(PacketKind::kStandalone, "pose", 0, 0.1, bytesOf("b")), 2u);
   EXPECT_EQ(queue.push(PacketKind::kStandalone, "pose", 0, 0.2, bytesOf("c")), 3u);
@@ -81,6 +81,21 @@ TEST(OutboundQueue, NumbersResendsAndForgetsWhatIsAcknowledged) {
   EXPECT_EQ(queue.stats().acknowledged, 3u);
 }
 
+TEST(OutboundQueue, ResendsBackOffUntilTheLinkIsSeenBack) {
+  OutboundQueue queue(OutboundQueue::Options{"", 1u << 20, 1.0, 8.0});
+  queue.push(PacketKind::kStandalone, "pose", 0, 0.0, bytesOf("a"));
+  std::vector<double> sends;
+  for (double t = 0.0; t < 40.0; t += 0.5) {
+    if (!queue.due(t).empty()) sends.push_back(t);
+  }
+  // Sent at 0, then after 1, 2, 4, 8, 8, ... s.
+  EXPECT_EQ(sends, (std::vector<double>{0, 1, 3, 7, 15, 23, 31, 39}));
+  queue.resendAll();
+  EXPECT_EQ(queue.due(39.5).size(), 1u);
+  EXPECT_TRUE(queue.due(40.0).empty());
+  EXPECT_EQ(queue.due(40.5).size(), 1u);  // the interval started over at 1 s
+}
+
 TEST(OutboundQueue, ASnapshotSupersedesItsStreamOnly) {
   OutboundQueue queue(OutboundQueue::Options{});
   queue.push(PacketKind::kSnapshot, "grid/0", 0, 0, bytesOf("g0"));
@@ -95,7 +110,7 @@ TEST(OutboundQueue, ASnapshotSupersedesItsStreamOnly) {
 }
 
 TEST(OutboundQueue, TheByteBoundDropsOldStandalonePacketsOnly) {
-  OutboundQueue queue(OutboundQueue::Options{"", 400, 2.0});
+  OutboundQueue queue(OutboundQueue::Options{"", 400, 2.0, 30.0});
   queue.push(PacketKind::kSnapshot, "grid/0", 0, 0, std::vector<std::uint8_t>(200, 1));
   for (int i = 0; i < 10; ++i) {
     queue.push(PacketKind::kStandalone, "pose", 0, i, std::vector<std::uint8_t>(20, 2));
@@ -111,12 +126,12 @@ TEST(OutboundQueue, TheByteBoundDropsOldStandalonePacketsOnly) {
 TEST(OutboundQueue, ResumesFromItsFolderAfterACrash) {
   const fs::path dir = freshDir("resume");
   {
-    OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0});
+    OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0, 30.0});
     for (int i = 0; i < 5; ++i) queue.push(PacketKind::kStandalone, "pose", 0, i, bytesOf("p" + std::to_string(i)));
     queue.due(0);
     queue.acknowledge(Ack{2, {}});
   }  // the process dies here: nothing is flushed on purpose
-  OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0});
+  OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0, 30.0});
   EXPECT_TRUE(queue.loadProblems().empty());
   std::vector<std::uint64_t> seqs;
   for (const Packet* p : queue.due(0)) seqs.push_back(p->seq);
@@ -124,7 +139,7 @@ TEST(OutboundQueue, ResumesFromItsFolderAfterACrash) {
   EXPECT_EQ(queue.push(PacketKind::kStandalone, "pose", 0, 9, bytesOf("new")), 6u);
   // Everything acknowledged: a restart still never hands out an old seq again.
   queue.acknowledge(Ack{6, {}});
-  OutboundQueue empty(OutboundQueue::Options{dir.string(), 1u << 20, 2.0});
+  OutboundQueue empty(OutboundQueue::Options{dir.string(), 1u << 20, 2.0, 30.0});
   EXPECT_EQ(empty.size(), 0u);
   EXPECT_EQ(empty.nextSeq(), 7u);
   fs::remove_all(dir);
@@ -133,14 +148,14 @@ TEST(OutboundQueue, ResumesFromItsFolderAfterACrash) {
 TEST(OutboundQueue, SkipsAndNamesAFileItCannotReadBack) {
   const fs::path dir = freshDir("corrupt");
   {
-    OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0});
+    OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0, 30.0});
     queue.push(PacketKind::kStandalone, "pose", 0, 0, bytesOf("kept"));
     queue.push(PacketKind::kStandalone, "pose", 0, 1, bytesOf("torn"));
   }
   const fs::path torn = dir / "00000000000000000002.pkt";
   ASSERT_TRUE(fs::exists(torn));
   fs::resize_file(torn, 9);
-  OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0});
+  OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0, 30.0});
   ASSERT_EQ(queue.loadProblems().size(), 1u);
   EXPECT_TRUE(has(queue.loadProblems()[0], torn.string()));
   EXPECT_EQ(queue.size(), 1u);
@@ -151,7 +166,7 @@ TEST(OutboundQueue, SkipsAndNamesAFileItCannotReadBack) {
 TEST(OutboundQueue, AFolderItCannotMakeIsAnError) {
   const fs::path file = freshDir("file");
   std::ofstream(file.string()) << "not a folder";
-  EXPECT_TRUE(has(inputErrorOf([&] { OutboundQueue q(OutboundQueue::Options{file.string(), 1, 1}); }),
+  EXPECT_TRUE(has(inputErrorOf([&] { OutboundQueue q(OutboundQueue::Options{file.string(), 1, 1, 1}); }),
                   "cannot make the link queue folder"));
   fs::remove(file);
 }
@@ -250,7 +265,7 @@ LinkRun runLink(double drop, double outage_from_s, double outage_to_s, double re
   const auto lost = [&] { return uniform(link_rng) < drop; };
   const auto delay = [&] { return 0.2 + 0.4 * uniform(link_rng); };
   auto robot = std::make_unique<Robot>(
-      Robot{OutboundQueue(OutboundQueue::Options{dir, 64u << 20, 1.0}), {}, 0, 256u << 10});
+      Robot{OutboundQueue(OutboundQueue::Options{dir, 64u << 20, 1.0, 8.0}), {}, 0, 256u << 10});
   Station station;
   std::multimap<double, Packet> to_station;  // arrival time -> packet
   std::multimap<double, Ack> to_robot;
@@ -270,7 +285,7 @@ LinkRun runLink(double drop, double outage_from_s, double outage_to_s, double re
       // process is assumed to come back with its map (a separate item), so the grid is kept;
       // what it last queued is not, so it starts the stream with a snapshot.
       robot = std::make_unique<Robot>(
-          Robot{OutboundQueue(OutboundQueue::Options{dir, 64u << 20, 1.0}), {}, 0, 256u << 10});
+          Robot{OutboundQueue(OutboundQueue::Options{dir, 64u << 20, 1.0, 8.0}), {}, 0, 256u << 10});
       EXPECT_TRUE(robot->queue.loadProblems().empty());
     }
     // Mapping: cells change near a moving robot; the grid grows now and then.

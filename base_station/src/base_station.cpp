@@ -64,7 +64,11 @@ void BaseStation::updateGrid(const std::string& robot, LevelId robot_level, Occu
 
 void BaseStation::addEstimate(const std::string& robot, double stamp_s,
                               const Pose3& T_robotmap_base) {
-  robots_[robot].estimate_in_robotmap.push_back({stamp_s, T_robotmap_base});
+  // In stamp order: over a lossy link a resent pose arrives after newer ones.
+  Trajectory& estimate = robots_[robot].estimate_in_robotmap;
+  const auto at = std::upper_bound(estimate.begin(), estimate.end(), stamp_s,
+                                   [](double t, const StampedPose& p) { return t < p.stamp_s; });
+  estimate.insert(at, {stamp_s, T_robotmap_base});
 }
 
 void BaseStation::addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base) {
@@ -87,6 +91,10 @@ void BaseStation::addTimings(const std::string& module, const std::vector<double
 
 void BaseStation::addBytesReceived(const std::string& robot, std::uint64_t bytes) {
   robots_[robot].bytes_received += bytes;
+}
+
+void BaseStation::setLinkFigures(const std::string& robot, const LinkFigures& figures) {
+  robots_[robot].link = figures;
 }
 
 std::vector<std::string> BaseStation::robots() const {
@@ -341,6 +349,34 @@ std::string BaseStation::reportJson(const RunInfo& info) {
     json.integer(name, static_cast<long long>(robot.bytes_received));
   }
   json.endObject();
+
+  // Robots whose grids and poses came over the store-and-forward link.
+  const bool any_link = std::any_of(robots_.begin(), robots_.end(),
+                                    [](const auto& entry) { return entry.second.link.has_value(); });
+  if (any_link) {
+    json.beginObject("link");
+    for (const auto& [name, robot] : robots_) {
+      if (!robot.link) continue;
+      const LinkFigures& link = *robot.link;
+      json.beginObject(name);
+      json.integer("bytes_sent", static_cast<long long>(link.robot_bytes_sent));
+      json.integer("bytes_received", static_cast<long long>(link.bytes_received));
+      json.integer("packets_resent", static_cast<long long>(link.packets_resent));
+      json.integer("duplicates_discarded", static_cast<long long>(link.duplicates));
+      json.integer("queued_at_end", static_cast<long long>(link.queued_at_end));
+      json.integer("raw_scan_bytes", static_cast<long long>(link.raw_sensor_bytes));
+      if (link.duration_s > 0.0) {
+        json.number("bytes_sent_per_s", static_cast<double>(link.robot_bytes_sent) / link.duration_s);
+        json.number("raw_scan_bytes_per_s", static_cast<double>(link.raw_sensor_bytes) / link.duration_s);
+      }
+      if (link.raw_sensor_bytes > 0) {
+        json.number("sent_over_raw", static_cast<double>(link.robot_bytes_sent) /
+                                         static_cast<double>(link.raw_sensor_bytes));
+      }
+      json.endObject();
+    }
+    json.endObject();
+  }
 
   json.beginObject("timings_ms");
   for (const auto& [module, samples] : timings_ms_) {

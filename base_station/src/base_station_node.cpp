@@ -9,6 +9,7 @@
 
 #include "multilevel_mapping/base_station/node_config.hpp"
 #include "multilevel_mapping/common/errors.hpp"
+#include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
@@ -180,12 +181,28 @@ class BaseStationNode {
 
   void subscribeRobot(const std::string& robot) {
     const std::string ns = "/" + robot + "/";
-    subs_.push_back(nh_.subscribe<multilevel_mapping::LevelGrid>(
-        ns + topics::kLevelGrid, 20,
-        [this, robot](const multilevel_mapping::LevelGrid::ConstPtr& msg) { onGrid(robot, *msg); }));
-    robot_state_[robot].pose_sub = nh_.subscribe<geometry_msgs::PoseStamped>(
-        ns + topics::kPose, 1000,
-        [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) { onPose(robot, *msg); });
+    const auto& linked = config_.linked_robots;
+    if (std::find(linked.begin(), linked.end(), robot) != linked.end()) {
+      // Grids and poses come over the store-and-forward link; a frame is done once its uplink is.
+      const std::string uplink = config_.link_via_relay
+                                     ? private_nh_.resolveName("link/" + robot + "/uplink")
+                                     : ns + link_ros::topics::kUplink;
+      const std::string ack = config_.link_via_relay
+                                  ? private_nh_.resolveName("link/" + robot + "/ack")
+                                  : ns + link_ros::topics::kDownlink;
+      link_receivers_[robot] = std::make_unique<link_ros::LinkReceiver>(
+          nh_, robot, uplink, ack,
+          [this, robot](const multilevel_mapping::LevelGrid& msg) { onGrid(robot, msg, false); },
+          [this, robot](const geometry_msgs::PoseStamped& msg) { takePose(robot, msg); },
+          [this, robot](const ros::Time& stamp) { onUplink(robot, stamp); });
+    } else {
+      subs_.push_back(nh_.subscribe<multilevel_mapping::LevelGrid>(
+          ns + topics::kLevelGrid, 20,
+          [this, robot](const multilevel_mapping::LevelGrid::ConstPtr& msg) { onGrid(robot, *msg, true); }));
+      robot_state_[robot].pose_sub = nh_.subscribe<geometry_msgs::PoseStamped>(
+          ns + topics::kPose, 1000,
+          [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) { onPose(robot, *msg); });
+    }
     subs_.push_back(nh_.subscribe<multilevel_mapping::Timing>(
         ns + topics::kTiming, 20,
         [this, robot](const multilevel_mapping::Timing::ConstPtr& msg) { onTiming(robot, *msg); }));
@@ -202,8 +219,8 @@ class BaseStationNode {
     robot_state_[robot];
   }
 
-  void onGrid(const std::string& robot, const multilevel_mapping::LevelGrid& msg) {
-    station_->addBytesReceived(robot, ros::serialization::serializationLength(msg));
+  void onGrid(const std::string& robot, const multilevel_mapping::LevelGrid& msg, bool direct) {
+    if (direct) station_->addBytesReceived(robot, ros::serialization::serializationLength(msg));
     try {
       OccupancyGrid grid = ros_conversions::fromOccupancyGridMsg(
           msg.grid, config_.core.log_odds, "/" + robot + "/" + topics::kLevelGrid);
@@ -218,15 +235,46 @@ class BaseStationNode {
 
   void onPose(const std::string& robot, const geometry_msgs::PoseStamped& msg) {
     station_->addBytesReceived(robot, ros::serialization::serializationLength(msg));
-    station_->addEstimate(robot, msg.header.stamp.toSec(), ros_conversions::fromPoseMsg(msg.pose));
     robot_state_[robot].last_pose_stamp = msg.header.stamp;
     robot_state_[robot].has_pose = true;
+    takePose(robot, msg);
+    mergeIfDue(msg.header.stamp);
+    acknowledge();
+  }
+
+  void takePose(const std::string& robot, const geometry_msgs::PoseStamped& msg) {
+    station_->addEstimate(robot, msg.header.stamp.toSec(), ros_conversions::fromPoseMsg(msg.pose));
     last_sim_stamp_ = std::max(last_sim_stamp_, msg.header.stamp);
-    if (!last_merge_stamp_ || (msg.header.stamp - *last_merge_stamp_).toSec() >= config_.merge_period_s) {
-      last_merge_stamp_ = msg.header.stamp;
+  }
+
+  // A linked robot's uplink of the frame at `stamp` was delivered (its packets applied): for
+  // lockstep it stands for the frame's pose.
+  void onUplink(const std::string& robot, const ros::Time& stamp) {
+    const link_ros::LinkReceiverStats& link = link_receivers_.at(robot)->stats();
+    station_->addBytesReceived(robot, link.bytes_received - link_bytes_counted_[robot]);
+    link_bytes_counted_[robot] = link.bytes_received;
+    BaseStation::LinkFigures figures;
+    figures.robot_bytes_sent = link.robot_bytes_sent;
+    figures.bytes_received = link.bytes_received;
+    figures.packets_resent = link.robot_packets_resent;
+    figures.duplicates = link.duplicates;
+    figures.raw_sensor_bytes = link.robot_raw_sensor_bytes;
+    figures.queued_at_end = link.robot_queued;
+    figures.duration_s = link.last_stamp_s - link.first_stamp_s;
+    station_->setLinkFigures(robot, figures);
+    RobotState& state = robot_state_[robot];
+    state.last_pose_stamp = std::max(state.last_pose_stamp, stamp);
+    state.has_pose = true;
+    last_sim_stamp_ = std::max(last_sim_stamp_, stamp);
+    mergeIfDue(stamp);
+    acknowledge();
+  }
+
+  void mergeIfDue(const ros::Time& stamp) {
+    if (!last_merge_stamp_ || (stamp - *last_merge_stamp_).toSec() >= config_.merge_period_s) {
+      last_merge_stamp_ = stamp;
       mergeAndPublish();
     }
-    acknowledge();
   }
 
   // Lockstep: the simulator may step on once the base station holds every robot's pose of the
@@ -235,7 +283,10 @@ class BaseStationNode {
   // station can hear the first poses.
   void onReadyCheck(const ros::WallTimerEvent&) {
     for (const auto& [robot, state] : robot_state_) {
-      if (state.pose_sub.getNumPublishers() == 0) return;
+      const auto link = link_receivers_.find(robot);
+      const std::uint32_t publishers = link != link_receivers_.end() ? link->second->numPublishers()
+                                                                     : state.pose_sub.getNumPublishers();
+      if (publishers == 0) return;
     }
     for (const auto& [robot, localizer] : localizers_) {
       if (!localizer->scanConnected()) return;
@@ -400,7 +451,11 @@ class BaseStationNode {
   void finishIfComplete() {
     std::vector<std::string> waiting;
     for (const auto& [robot, state] : robot_state_) {
-      if (state.last_grid_stamp < last_sim_stamp_ || state.last_pose_stamp < last_sim_stamp_) {
+      const auto link = link_receivers_.find(robot);
+      // A linked robot is complete once it said its queue is empty: all it sent is here.
+      const bool link_waiting = link != link_receivers_.end() && link->second->stats().robot_queued > 0;
+      if (state.last_grid_stamp < last_sim_stamp_ || state.last_pose_stamp < last_sim_stamp_ ||
+          link_waiting) {
         waiting.push_back(robot);
       }
     }
@@ -486,6 +541,8 @@ class BaseStationNode {
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_{tf_buffer_};
   std::map<std::string, std::unique_ptr<RobotLocalizationRos>> localizers_;
+  std::map<std::string, std::unique_ptr<link_ros::LinkReceiver>> link_receivers_;
+  std::map<std::string, std::uint64_t> link_bytes_counted_;  // of link bytes_received, in bytes_sent
 };
 
 }  // namespace mlm::base_station

@@ -28,6 +28,8 @@ void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& co
 void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& config) {
   reader.get("robots", config.robots);
   reader.get("leaders", config.leaders);
+  reader.get("linked_robots", config.linked_robots);
+  reader.get("link_via_relay", config.link_via_relay);
   reader.get("map_frame", config.map_frame);
   reader.get("output_dir", config.output_dir);
   reader.get("world", config.world);
@@ -47,6 +49,11 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
   for (const std::string& leader : config.leaders) {
     if (std::find(config.robots.begin(), config.robots.end(), leader) == config.robots.end()) {
       reader.fail("leaders", leader + " is not in robots");
+    }
+  }
+  for (const std::string& robot : config.linked_robots) {
+    if (std::find(config.robots.begin(), config.robots.end(), robot) == config.robots.end()) {
+      reader.fail("linked_robots", robot + " is not in robots");
     }
   }
   const std::string& ramps_robot = config.localization.ramps_robot;

@@ -81,7 +81,8 @@ bool GridImage::operator==(const GridImage& other) const {
          origin.matrix() == other.origin.matrix() && cells == other.cells;
 }
 
-std::vector<std::uint8_t> encodeGrid(const GridImage* base, const GridImage& current) {
+std::vector<std::uint8_t> encodeGrid(const GridImage* base, const GridImage& current,
+                                     bool* used_base) {
   if (current.width < 0 || current.height < 0 ||
       current.cells.size() != static_cast<std::size_t>(current.width) * current.height) {
     throw std::invalid_argument("encodeGrid: the grid holds " +
@@ -91,6 +92,7 @@ std::vector<std::uint8_t> encodeGrid(const GridImage* base, const GridImage& cur
   }
   int col = 0, row = 0;
   if (base != nullptr && !baseOffset(*base, current, col, row)) base = nullptr;
+  if (used_base != nullptr) *used_base = base != nullptr;
 
   bytes::Writer body;
   body.raw(kBodyMagic, 4);

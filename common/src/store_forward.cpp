@@ -6,6 +6,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -154,7 +155,7 @@ OutboundQueue::OutboundQueue(Options options) : options_(std::move(options)) {
       entry.bytes = wireSize(packet);
       bytes_waiting_ += entry.bytes;
       stream_bytes_[packet.stream] += entry.bytes;
-      waiting_.emplace(packet.seq, Entry{std::move(packet), std::nullopt, entry.bytes});
+      waiting_.emplace(packet.seq, Entry{std::move(packet), std::nullopt, entry.bytes, 0});
     } catch (const InputError& e) {
       load_problems_.push_back(std::string(e.what()) + " (skipped)");
     }
@@ -214,7 +215,7 @@ std::uint64_t OutboundQueue::push(PacketKind kind, const std::string& stream,
   bytes_waiting_ += bytes;
   stream_bytes_[stream] += bytes;
   const std::uint64_t seq = packet.seq;
-  waiting_.emplace(seq, Entry{std::move(packet), std::nullopt, bytes});
+  waiting_.emplace(seq, Entry{std::move(packet), std::nullopt, bytes, 0});
   for (auto it = waiting_.begin(); bytes_waiting_ > options_.max_bytes && it != waiting_.end();) {
     if (it->second.packet.kind == PacketKind::kStandalone && it->first != seq) {
       ++stats_.dropped_full;
@@ -229,9 +230,14 @@ std::uint64_t OutboundQueue::push(PacketKind kind, const std::string& stream,
 std::vector<const Packet*> OutboundQueue::due(double now_s) {
   std::vector<const Packet*> out;
   for (auto& [seq, entry] : waiting_) {
-    if (entry.sent_at_s && now_s - *entry.sent_at_s < options_.resend_after_s) continue;
-    if (entry.sent_at_s) ++stats_.resent;
+    if (entry.sent_at_s) {
+      const double interval = std::min(options_.max_resend_after_s,
+                                       std::ldexp(options_.resend_after_s, std::min(entry.sends, 20) - 1));
+      if (now_s - *entry.sent_at_s < interval) continue;
+      ++stats_.resent;
+    }
     entry.sent_at_s = now_s;
+    ++entry.sends;
     ++stats_.packets_sent;
     stats_.bytes_sent += entry.bytes;
     out.push_back(&entry.packet);
@@ -240,7 +246,10 @@ std::vector<const Packet*> OutboundQueue::due(double now_s) {
 }
 
 void OutboundQueue::resendAll() {
-  for (auto& [seq, entry] : waiting_) entry.sent_at_s.reset();
+  for (auto& [seq, entry] : waiting_) {
+    entry.sent_at_s.reset();
+    entry.sends = 0;
+  }
 }
 
 void OutboundQueue::acknowledge(const Ack& ack) {

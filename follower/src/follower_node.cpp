@@ -6,6 +6,7 @@
 // a goal from `ramp_goal`, through cmd_vel (see Navigator).
 #include "multilevel_mapping/follower/node_config.hpp"
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
+#include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
@@ -67,6 +68,7 @@ class FollowerNode {
     odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &FollowerNode::onOdometry, this);
     imu_sub_ = nh_.subscribe(topics::kImu, 2000, &FollowerNode::onImu, this);
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &FollowerNode::onSimStatus, this);
+    if (config_.link.enabled) link_.emplace(nh_, config_.robot_id, config_.link);
     if (config_.drive) setUpDriving();
   }
 
@@ -79,6 +81,7 @@ class FollowerNode {
   }
 
   void onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
+    if (link_) link_->countRawSensorBytes(ros::serialization::serializationLength(*msg));
     if (!lidar_mount_ && !lookUpLidarMount(msg->header)) {
       hold(msg);
       acknowledge(msg->header.stamp);  // consumed: lockstep goes on
@@ -171,6 +174,7 @@ class FollowerNode {
 
   void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
     if (msg->done) stopDriving();
+    if (msg->done && link_) link_->setRunDone();
     // At the end of a simulated run every grid goes out once the last scan is in, so the base
     // station's export holds every scan.
     if (msg->done && !final_stamp_) {
@@ -242,6 +246,7 @@ class FollowerNode {
 
   /// Tells the simulator's lockstep that the frame at `stamp` was consumed.
   void acknowledge(const ros::Time& stamp) {
+    if (link_) link_->sendFrame(stamp);  // the frame's packets go out before it is done
     std_msgs::Header done;
     done.stamp = stamp;
     done.frame_id = ros::this_node::getName();
@@ -254,6 +259,7 @@ class FollowerNode {
     pose.header.frame_id = config_.map_frame;
     pose.pose = ros_conversions::toPoseMsg(result.T_map_base);
     pose_pub_.publish(pose);
+    if (link_) link_->queuePose(pose);
     // map -> odom such that map -> odom -> base_link gives the estimate.
     const Pose2& T_odom_base_2d = input.T_odom_base;
     const Pose3 T_odom_base = makePose3(
@@ -279,6 +285,7 @@ class FollowerNode {
       msg.grid = ros_conversions::toOccupancyGridMsg(grid, config_.map_frame, last_stamp_,
                                                      grid.levelHeight());
       grid_pub_.publish(msg);
+      if (link_) link_->queueGrid(msg);
     }
     for (const auto& [level, points] : mapper_->pointMaps()) {
       if (points.empty()) continue;
@@ -456,6 +463,7 @@ class FollowerNode {
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   std::size_t reported_dropped_ = 0;
   ros::Publisher pose_pub_, grid_pub_, point_map_pub_, timing_pub_, done_pub_;
+  std::optional<link_ros::LinkSender> link_;  // config_.link.enabled
   ros::Subscriber scan_sub_, odom_sub_, imu_sub_, status_sub_;
   // Driving (drive: true).
   std::optional<Navigator> navigator_;

@@ -20,6 +20,7 @@ void loadSimNodeConfig(ConfigReader& reader, bool require_world_file, SimNodeCon
   reader.get("progress_period_s", config.progress_period_s);
   reader.get("linger_after_done_s", config.linger_after_done_s);
   reader.get("max_sim_time_s", config.max_sim_time_s);
+  reader.get("link_robots", config.link_robots);
   reader.getSection("sim", config.sim, loadSimConfig);
   reader.rejectUnknownKeys();
   if (seed >= 0) config.sim.seed = static_cast<std::uint32_t>(seed);

@@ -5,9 +5,12 @@
 // machine produces the same maps as a fast one.
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
+#include "multilevel_mapping/sim/link_model.hpp"
 #include "multilevel_mapping/sim/node_config.hpp"
 #include "ros_conversions.hpp"
 
+#include <multilevel_mapping/LinkAck.h>
+#include <multilevel_mapping/LinkUplink.h>
 #include <multilevel_mapping/SimStatus.h>
 
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
@@ -21,8 +24,12 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
+#include <optional>
+#include <random>
 #include <memory>
 #include <set>
 #include <string>
@@ -74,6 +81,7 @@ class SimNode {
             });
       }
     }
+    setUpLinks();
   }
 
   /// Runs the world to the end of every route; returns when done or on shutdown.
@@ -86,6 +94,12 @@ class SimNode {
       const double t = simulator_->timeS();
       logKidnaps(t);
       publishClock(t);
+      for (const RobotFrame& frame : frames) {
+        if (const auto link = links_.find(frame.robot); link != links_.end()) {
+          link->second.position = frame.T_world_base.translation();
+        }
+      }
+      deliverLinks(t, false);  // before the sensors: a robot has the frame's acks with its scan
       for (const RobotFrame& frame : frames) publishFrame(frame);
       publishStatus(t, false);
       if (config_.lockstep) {
@@ -95,6 +109,7 @@ class SimNode {
         if (due > ros::WallTime::now()) (due - ros::WallTime::now()).sleep();
       }
       ros::spinOnce();
+      routeLinks(t);
       if ((ros::WallTime::now() - last_progress).toSec() >= config_.progress_period_s) {
         last_progress = ros::WallTime::now();
         printProgress(t, (last_progress - start).toSec());
@@ -110,9 +125,14 @@ class SimNode {
     publishStatus(t, true);
     ROS_INFO("[sim] run done at %.1f s sim time", t);
     // Latched status and /clock stay available for late subscribers for a while.
+    // The links go on relaying (the robots resend what the base station still lacks), at once
+    // and with the link as it was at the end.
+    logLinks();
     const ros::WallTime until = ros::WallTime::now() + ros::WallDuration(config_.linger_after_done_s);
     while (ros::ok() && ros::WallTime::now() < until) {
       ros::spinOnce();
+      routeLinks(t);
+      deliverLinks(t, true);
       ros::WallDuration(0.05).sleep();
     }
   }
@@ -247,6 +267,10 @@ class SimNode {
         if (*pub) needed.emplace_back(pub->getTopic(), pub);
       }
     }
+    for (const auto& [name, link] : links_) {
+      needed.emplace_back(link.to_station.getTopic(), &link.to_station);
+      needed.emplace_back(link.to_robot.getTopic(), &link.to_robot);
+    }
     const auto has_subscriber = [this](const std::string& topic) {
       for (const auto& [name, io] : robots_) {
         for (const ros::Publisher* pub : {&io.scan, &io.points, &io.image, &io.odom, &io.imu,
@@ -341,6 +365,174 @@ class SimNode {
     ROS_INFO("[sim] t = %.1f s sim time, route %.0f %% done, %.1fx real time", t,
              100.0 * simulator_->routeDoneFraction(), wall_s > 0.0 ? t / wall_s : 0.0);
   }
+
+  // ---- The robots' links to the base station (config_.link_robots) ----------------------
+  struct LinkCounters {
+    std::uint32_t queued = 0;
+    std::uint64_t bytes_sent = 0, packets_resent = 0, raw_sensor_bytes = 0;
+  };
+  struct LinkIo {
+    ros::Publisher to_station;  // /base_station/link/<robot>/uplink
+    ros::Publisher to_robot;    // /<robot>/link/downlink
+    ros::Subscriber uplink_sub, ack_sub;  // when not in lockstep (else in acks_)
+    std::vector<multilevel_mapping::LinkUplink> uplinks;  // received, not yet on the link
+    std::vector<multilevel_mapping::LinkAck> acks;
+    std::multimap<double, multilevel_mapping::LinkPacket> packets_due;  // arrival time ->
+    std::multimap<double, LinkCounters> counters_due;
+    std::multimap<double, multilevel_mapping::LinkAck> acks_due;
+    std::optional<LinkCounters> counters;  // the newest that got through
+    Vector3 position = Vector3::Zero();
+    std::uint64_t packets = 0, packets_lost = 0, acks_sent = 0, acks_lost = 0;
+    double up_s = 0.0, down_s = 0.0;  // sim time with the link up and down
+    bool was_up = true;
+  };
+
+  void setUpLinks() {
+    if (config_.link_robots.empty()) return;
+    if (simulator_->world().link) {
+      link_model_.emplace(*simulator_->world().link, simulator_->rayCaster());
+    }
+    // Its own stream, so that a link never changes what the sensors draw.
+    link_rng_.seed(static_cast<std::uint64_t>(config_.sim.seed) * 0x9E3779B97F4A7C15ull + 0x11);
+    for (const std::string& name : config_.link_robots) {
+      if (robots_.count(name) == 0) {
+        throw InputError("sim_node: link_robots: no robot of " + simulator_->world().source +
+                         " is named \"" + name + "\"");
+      }
+      LinkIo& link = links_[name];
+      link.to_station = advertise<multilevel_mapping::LinkUplink>("/base_station/link/" + name + "/uplink", 100);
+      link.to_robot = advertise<multilevel_mapping::LinkAck>("/" + name + "/link/downlink", 100);
+      const std::string uplink_topic = "/" + name + "/link/uplink";
+      const std::string ack_topic = "/base_station/link/" + name + "/ack";
+      ros::Subscriber uplink_sub = nh_.subscribe<multilevel_mapping::LinkUplink>(
+          uplink_topic, 1000, [this, name, uplink_topic](const multilevel_mapping::LinkUplink::ConstPtr& msg) {
+            links_[name].uplinks.push_back(*msg);
+            noteAck(uplink_topic, msg->header.stamp.toSec(), name + "'s link");
+          });
+      ros::Subscriber ack_sub = nh_.subscribe<multilevel_mapping::LinkAck>(
+          ack_topic, 1000, [this, name, ack_topic](const multilevel_mapping::LinkAck::ConstPtr& msg) {
+            links_[name].acks.push_back(*msg);
+            noteAck(ack_topic, msg->header.stamp.toSec(), msg->header.frame_id);
+          });
+      if (config_.lockstep) {
+        acks_[uplink_topic].sub = uplink_sub;
+        acks_[ack_topic].sub = ack_sub;
+      } else {
+        link.uplink_sub = uplink_sub;
+        link.ack_sub = ack_sub;
+      }
+    }
+    ROS_INFO("[sim] relaying the links of %zu robots %s", links_.size(),
+             link_model_ ? "through the world's link model" : "without loss (the world has no link)");
+  }
+
+  void noteAck(const std::string& topic, double stamp_s, const std::string& node) {
+    const auto it = acks_.find(topic);
+    if (it == acks_.end()) return;
+    it->second.stamp_s = std::max(it->second.stamp_s, stamp_s);
+    it->second.node = node;
+  }
+
+  // Puts what was received at `t` on the link: each packet, each set of counters and each
+  // acknowledgement is lost or delayed on its own.
+  void routeLinks(double t) {
+    for (auto& [name, link] : links_) {
+      LinkQuality quality;
+      quality.delivery_probability = 1.0;
+      if (link_model_) quality = link_model_->quality(name, link.position, t);
+      const auto transmit = [&]() -> std::optional<double> {
+        return link_model_ ? link_model_->transmit(quality, link_rng_) : std::optional<double>(0.0);
+      };
+      for (const multilevel_mapping::LinkUplink& uplink : link.uplinks) {
+        for (const multilevel_mapping::LinkPacket& packet : uplink.packets) {
+          ++link.packets;
+          if (const auto delay = transmit()) {
+            link.packets_due.emplace(t + *delay, packet);
+          } else {
+            ++link.packets_lost;
+          }
+        }
+        if (const auto delay = transmit()) {
+          link.counters_due.emplace(t + *delay, LinkCounters{uplink.queued, uplink.bytes_sent,
+                                                             uplink.packets_resent, uplink.raw_sensor_bytes});
+        }
+      }
+      for (const multilevel_mapping::LinkAck& ack : link.acks) {
+        ++link.acks_sent;
+        if (const auto delay = transmit()) {
+          link.acks_due.emplace(t + *delay, ack);
+        } else {
+          ++link.acks_lost;
+        }
+      }
+      link.uplinks.clear();
+      link.acks.clear();
+      if (quality.up() != link.was_up) {
+        ROS_INFO("[sim] link of %s %s at %.1f s (%.1f m, %d walls, %d floors, margin %.1f dB%s)",
+                 name.c_str(), quality.up() ? "back" : "lost", t, quality.distance_m, quality.walls,
+                 quality.floors, quality.margin_db, quality.outage ? ", outage" : "");
+        link.was_up = quality.up();
+      }
+      (quality.up() ? link.up_s : link.down_s) += config_.sim.dt_s;
+    }
+  }
+
+  // Hands on what arrives by `t` (everything in flight when `all`), one message each way per
+  // robot and frame, empty when nothing arrived: both ends count frames by them.
+  void deliverLinks(double t, bool all) {
+    const double until = all ? std::numeric_limits<double>::infinity() : t + 1e-9;
+    for (auto& [name, link] : links_) {
+      multilevel_mapping::LinkUplink up;
+      up.header.stamp = ros::Time(t);
+      up.robot_id = name;
+      for (auto it = link.packets_due.begin(); it != link.packets_due.end() && it->first <= until;) {
+        up.packets.push_back(std::move(it->second));
+        it = link.packets_due.erase(it);
+      }
+      for (auto it = link.counters_due.begin(); it != link.counters_due.end() && it->first <= until;) {
+        link.counters = it->second;
+        it = link.counters_due.erase(it);
+      }
+      if (link.counters) {
+        up.queued = link.counters->queued;
+        up.bytes_sent = link.counters->bytes_sent;
+        up.packets_resent = link.counters->packets_resent;
+        up.raw_sensor_bytes = link.counters->raw_sensor_bytes;
+      } else {
+        up.queued = 1;  // not heard from: the base station must not take it as drained
+      }
+      multilevel_mapping::LinkAck down;
+      down.header.stamp = ros::Time(t);
+      down.header.frame_id = ros::this_node::getName();
+      down.robot_id = name;
+      std::set<std::uint64_t> also;
+      for (auto it = link.acks_due.begin(); it != link.acks_due.end() && it->first <= until;) {
+        down.through = std::max(down.through, it->second.through);
+        also.insert(it->second.also.begin(), it->second.also.end());
+        it = link.acks_due.erase(it);
+      }
+      for (const std::uint64_t seq : also) {
+        if (seq > down.through) down.also.push_back(seq);
+      }
+      if (all && up.packets.empty() && down.through == 0 && down.also.empty()) continue;
+      link.to_station.publish(up);
+      link.to_robot.publish(down);
+    }
+  }
+
+  void logLinks() const {
+    for (const auto& [name, link] : links_) {
+      ROS_INFO("[sim] link of %s: %llu packets, %llu lost; %llu acknowledgements, %llu lost; "
+               "up %.1f s, down %.1f s", name.c_str(), static_cast<unsigned long long>(link.packets),
+               static_cast<unsigned long long>(link.packets_lost),
+               static_cast<unsigned long long>(link.acks_sent),
+               static_cast<unsigned long long>(link.acks_lost), link.up_s, link.down_s);
+    }
+  }
+
+  std::map<std::string, LinkIo> links_;
+  std::optional<LinkModel> link_model_;
+  std::mt19937_64 link_rng_;
 
   ros::NodeHandle nh_;
   SimNodeConfig config_;

@@ -104,3 +104,20 @@ robots:
       - [14.2, 9.8]
       - [14.2, 13.2]
       - [18.0, 13.2]
+
+# The radio link to a base station in the hall's north-west corner, used when the demo runs
+# with link:=true: an indoor 2.4 GHz link (path loss exponent 3), 6 dB per wall, 2 % of the
+# packets lost on a good link and more in the far rooms, 20-170 ms one way (packets overtake
+# each other). tests/link_outage_test.sh adds a 60 s outage to it.
+link:
+  base_station: [1.0, 14.0, 1.5]
+  tx_power_dbm: 20
+  sensitivity_dbm: -82
+  path_loss_1m_db: 40
+  path_loss_exponent: 3.0
+  wall_loss_db: 6
+  floor_loss_db: 15
+  drop_probability: 0.02
+  fade_margin_db: 8
+  latency_s: 0.02
+  latency_jitter_s: 0.15

@@ -68,7 +68,8 @@ class BaseStation {
   /// A robot's latest grid of one of its levels, in its own map frame. Robot level 0 is the level
   /// it starts on: the one aligned when the start pose is unknown.
   void updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid);
-  /// A pose estimate of the robot in its own map frame.
+  /// A pose estimate of the robot in its own map frame; kept in stamp order (a late one is
+  /// put in its place).
   void addEstimate(const std::string& robot, double stamp_s, const Pose3& T_robotmap_base);
   void addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base);
   /// The base station's own Monte Carlo estimate of the robot in `map`.
@@ -78,6 +79,17 @@ class BaseStation {
   void addGlobalLocalization(const std::string& robot, double stamp_s);
   void addTimings(const std::string& module, const std::vector<double>& samples_ms);
   void addBytesReceived(const std::string& robot, std::uint64_t bytes);
+  /// What one robot's store-and-forward link carried (report.json's `link.<robot>`).
+  struct LinkFigures {
+    std::uint64_t robot_bytes_sent = 0;      ///< by the robot, resends included
+    std::uint64_t bytes_received = 0;        ///< uplinks delivered here
+    std::uint64_t packets_resent = 0;
+    std::uint64_t duplicates = 0;            ///< received twice and discarded
+    std::uint64_t raw_sensor_bytes = 0;      ///< every raw scan the robot consumed
+    std::uint32_t queued_at_end = 0;         ///< packets the robot still held, last heard
+    double duration_s = 0.0;                 ///< sim time between the first and last uplink
+  };
+  void setLinkFigures(const std::string& robot, const LinkFigures& figures);
 
   /// The merged map per global level: robots with a known or an aligned start pose; the others
   /// are left out. Runs no alignment. A level too large to merge (max_merged_cells) keeps its
@@ -121,6 +133,7 @@ class BaseStation {
     Trajectory localization_in_map;
     std::vector<double> global_localizations_s;
     std::uint64_t bytes_received = 0;
+    std::optional<LinkFigures> link;
   };
   Trajectory estimateInMap(const Robot& robot) const;
   /// Global level of a robot's level, registering it when new; nullopt without a start pose.

@@ -35,6 +35,13 @@ struct BaseStationNodeConfig {
   std::vector<std::string> robots{"follower"};  ///< robot namespaces to listen to
   /// Robots of `robots` in the paper's leader role, for the report's paper_tables.
   std::vector<std::string> leaders;
+  /// Robots of `robots` whose grids and poses come over the store-and-forward link
+  /// (LinkUplink messages) rather than their level_grid and pose topics.
+  std::vector<std::string> linked_robots;
+  /// true: the link goes through a relay (sim_node's link model): uplinks on
+  /// ~link/<robot>/uplink, acknowledgements on ~link/<robot>/ack. false: straight from and to
+  /// the robot, /<robot>/link/uplink and /<robot>/link/downlink.
+  bool link_via_relay = true;
   std::string map_frame = "map";                ///< merged map frame
   std::string output_dir = "output/run";        ///< where the run is exported
   std::string world;                  ///< world name for the report ("": from /sim/status)

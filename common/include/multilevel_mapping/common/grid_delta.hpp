@@ -31,9 +31,11 @@ struct GridImage {
 /// level). When `current` has the resolution and yaw of `base` and its origin lies a whole
 /// number of cells away (a grid that grew), `base` is placed in `current`'s cells and only the
 /// cells that differ are coded, as runs; otherwise every known cell is. The result is
-/// zlib-compressed with a checksum. Throws std::invalid_argument when `current.cells` does not
-/// hold width * height values.
-std::vector<std::uint8_t> encodeGrid(const GridImage* base, const GridImage& current);
+/// zlib-compressed with a checksum. `used_base`, when given, says whether it was coded against
+/// `base` (and so needs it to decode). Throws std::invalid_argument when `current.cells` does
+/// not hold width * height values.
+std::vector<std::uint8_t> encodeGrid(const GridImage* base, const GridImage& current,
+                                     bool* used_base = nullptr);
 
 /// Whether `packet` needs a base grid to decode (it was encoded against one).
 /// Throws InputError "<where>: ..." on a packet that is not an encoded grid.

@@ -58,8 +58,11 @@ class OutboundQueue {
     /// Bound on the bytes waiting. Above it the oldest kStandalone packets are dropped (and
     /// counted); snapshots and deltas are not, since a robot bounds those by sending a snapshot.
     std::size_t max_bytes = 64u << 20;
-    /// A packet sent and not acknowledged after this long is sent again [s].
+    /// A packet sent and not acknowledged after this long is sent again [s]; each further
+    /// resend waits twice as long as the one before, up to `max_resend_after_s`, so that a
+    /// long outage does not fill the link with resends (resendAll starts over).
     double resend_after_s = 2.0;
+    double max_resend_after_s = 30.0;
   };
   struct Stats {
     std::uint64_t packets_sent = 0;   ///< sends, resends included
@@ -79,11 +82,11 @@ class OutboundQueue {
   /// returning, so a crash after push loses nothing.
   std::uint64_t push(PacketKind kind, const std::string& stream, std::uint64_t base_seq,
                      double stamp_s, std::vector<std::uint8_t> payload);
-  /// The packets to put on the link at `now_s`: those never sent, and those sent at least
-  /// `resend_after_s` ago, in seq order; each is counted as sent at `now_s`.
+  /// The packets to put on the link at `now_s`: those never sent, and those whose resend
+  /// interval has passed, in seq order; each is counted as sent at `now_s`.
   std::vector<const Packet*> due(double now_s);
-  /// Marks sent packets as lost, so the next `due` sends them again at once (the link was
-  /// seen to come back).
+  /// Marks sent packets as lost and starts their resend intervals over, so the next `due`
+  /// sends them again at once (the link was seen to come back).
   void resendAll();
   /// Removes what the receiver acknowledges (from memory and disk).
   void acknowledge(const Ack& ack);
@@ -102,6 +105,7 @@ class OutboundQueue {
     Packet packet;
     std::optional<double> sent_at_s;
     std::size_t bytes = 0;
+    int sends = 0;
   };
   void erase(std::map<std::uint64_t, Entry>::iterator it);
   void persistNextSeq();

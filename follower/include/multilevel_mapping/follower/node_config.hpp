@@ -2,6 +2,7 @@
 // ROS-free so that a unit test can load the shipped file.
 #pragma once
 
+#include "multilevel_mapping/common/link_config.hpp"
 #include "multilevel_mapping/follower/follower_mapper.hpp"
 #include "multilevel_mapping/follower/navigator.hpp"
 
@@ -24,6 +25,7 @@ struct FollowerNodeConfig {
   /// onto the level above, without looking at the map (0: stop at the goal) [m].
   double ramp_goal_drive_through_m = 7.0;
   NavigationConfig navigation;    ///< section `navigation`
+  link::LinkSenderConfig link;    ///< section `link`: grids and poses to the base station
 };
 
 /// Reads every key; `default_robot_id` is used when `robot_id` is absent. Throws InputError on

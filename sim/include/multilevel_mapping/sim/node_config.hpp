@@ -22,6 +22,10 @@ struct SimNodeConfig {
   double progress_period_s = 2.0;          ///< wall time between progress lines [s]
   double linger_after_done_s = 60.0;       ///< stay up this long after the run [s]
   double max_sim_time_s = 0.0;             ///< end the run here (0: the world's, else route ends)
+  /// Robots whose store-and-forward link (/<robot>/link/uplink, acknowledgements back) the sim
+  /// relays to and from the base station through the world's `link` model (a perfect link when
+  /// the world has none); in lockstep each frame waits for both directions.
+  std::vector<std::string> link_robots;
   SimConfig sim;                           ///< section `sim`; key `seed` overrides sim.seed
 };
 

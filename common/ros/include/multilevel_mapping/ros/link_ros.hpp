@@ -1,0 +1,122 @@
+// The robot -> base station link on ROS topics: a robot's LinkSender queues its grids (as
+// increments) and poses and puts what is due on /<robot>/link/uplink once per frame; the base
+// station's LinkReceiver takes them in order, without duplicates, hands out LevelGrid and
+// PoseStamped messages as if they had come directly, and acknowledges. The protocol itself is
+// mlm_link (ROS-free); this file only converts and wires.
+#pragma once
+
+#include "multilevel_mapping/common/grid_delta.hpp"
+#include "multilevel_mapping/common/link_config.hpp"
+#include "multilevel_mapping/common/store_forward.hpp"
+
+#include <geometry_msgs/PoseStamped.h>
+#include <multilevel_mapping/LevelGrid.h>
+#include <multilevel_mapping/LinkAck.h>
+#include <multilevel_mapping/LinkUplink.h>
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace mlm::link_ros {
+
+namespace topics {
+constexpr char kUplink[] = "link/uplink";      // robot -> (relay) -> base station, in the robot's ns
+constexpr char kDownlink[] = "link/downlink";  // acknowledgements back, in the robot's ns
+}  // namespace topics
+
+using link::LinkSenderConfig;
+
+class LinkSender {
+ public:
+  /// `nh` is the robot's namespace. Throws InputError when the queue folder cannot be used.
+  LinkSender(ros::NodeHandle nh, std::string robot, LinkSenderConfig config);
+
+  /// Queues a grid: an increment on the last one queued for its level, or whole.
+  void queueGrid(const multilevel_mapping::LevelGrid& msg);
+  void queuePose(const geometry_msgs::PoseStamped& msg);
+  /// Counts a raw sensor message for the report's comparison.
+  void countRawSensorBytes(std::uint64_t bytes) { raw_sensor_bytes_ += bytes; }
+  /// Once per frame: takes the acknowledgements in, puts what is due on the uplink, stamped
+  /// with the frame (whose stamp is also the resend clock).
+  void sendFrame(const ros::Time& frame_stamp);
+  /// The run is over (the simulator says done): no frames will come, so from now on a wall
+  /// timer keeps sending what is due until the queue is empty. Without it the timer starts
+  /// after 5 s without a frame (a scanner that stopped).
+  void setRunDone() { run_done_ = true; }
+
+  const link::OutboundQueue& queue() const { return queue_; }
+
+ private:
+  void takeAcks(double clock_s);
+  void publish(const ros::Time& stamp, double clock_s);
+  void onIdleTimer();
+
+  ros::NodeHandle nh_;
+  std::string robot_;
+  LinkSenderConfig config_;
+  link::OutboundQueue queue_;
+  ros::CallbackQueue downlink_queue_;
+  ros::Subscriber downlink_sub_;
+  ros::Publisher uplink_pub_;
+  std::vector<multilevel_mapping::LinkAck> acks_;  ///< received, not yet applied
+  ros::Time last_downlink_stamp_;
+  ros::Time last_frame_stamp_;
+  std::optional<ros::WallTime> last_frame_wall_;
+  bool run_done_ = false;
+  std::optional<double> last_ack_progress_s_;  ///< resend clock when an ack last removed packets
+  std::optional<std::uint32_t> last_published_queued_;
+  ros::WallTimer idle_timer_;
+  struct LevelState {
+    link::GridImage grid;  ///< last queued
+    std::uint64_t seq = 0;
+  };
+  std::map<LevelId, LevelState> levels_;
+  std::uint64_t raw_sensor_bytes_ = 0;
+};
+
+/// What the base station knows of one robot's link.
+struct LinkReceiverStats {
+  std::uint64_t bytes_received = 0;   ///< wire bytes of the uplinks delivered
+  std::uint64_t robot_bytes_sent = 0;  ///< the robot's own count, as of its last uplink
+  std::uint64_t robot_packets_resent = 0;
+  std::uint64_t robot_raw_sensor_bytes = 0;
+  std::uint64_t duplicates = 0;
+  std::uint64_t applied = 0;
+  std::uint32_t robot_queued = 0;
+  double first_stamp_s = -1.0, last_stamp_s = -1.0;  ///< of the uplinks delivered
+};
+
+class LinkReceiver {
+ public:
+  using GridHandler = std::function<void(const multilevel_mapping::LevelGrid&)>;
+  using PoseHandler = std::function<void(const geometry_msgs::PoseStamped&)>;
+
+  /// Takes `uplink_topic`'s messages and answers on `ack_topic`.
+  LinkReceiver(ros::NodeHandle nh, std::string robot, const std::string& uplink_topic,
+               const std::string& ack_topic, GridHandler on_grid, PoseHandler on_pose,
+               std::function<void(const ros::Time&)> on_uplink);
+
+  const LinkReceiverStats& stats() const { return stats_; }
+  std::uint32_t numPublishers() const { return sub_.getNumPublishers(); }
+
+ private:
+  void onUplink(const multilevel_mapping::LinkUplink& msg);
+  void apply(const link::Packet& packet);
+
+  std::string robot_;
+  link::InboundStreams streams_;
+  std::map<std::string, link::GridImage> grids_;  ///< per stream, as applied
+  GridHandler on_grid_;
+  PoseHandler on_pose_;
+  std::function<void(const ros::Time&)> on_uplink_;
+  ros::Subscriber sub_;
+  ros::Publisher ack_pub_;
+  LinkReceiverStats stats_;
+};
+
+}  // namespace mlm::link_ros

@@ -1,0 +1,279 @@
+#include "multilevel_mapping/ros/link_ros.hpp"
+
+#include "multilevel_mapping/common/errors.hpp"
+#include "multilevel_mapping/ros/ros_conversions.hpp"
+
+#include <ros/serialization.h>
+
+#include <algorithm>
+
+namespace mlm::link_ros {
+
+namespace {
+
+constexpr char kPoseStream[] = "pose";
+
+std::string gridStream(LevelId level) { return "grid/" + std::to_string(level); }
+
+template <typename Message>
+std::vector<std::uint8_t> serialize(const Message& msg) {
+  std::vector<std::uint8_t> bytes(ros::serialization::serializationLength(msg));
+  ros::serialization::OStream out(bytes.data(), static_cast<std::uint32_t>(bytes.size()));
+  ros::serialization::serialize(out, msg);
+  return bytes;
+}
+
+// Throws InputError naming `where` when the bytes are not one whole message.
+template <typename Message>
+Message deserialize(const std::uint8_t* data, std::size_t size, const std::string& where) {
+  Message msg;
+  try {
+    ros::serialization::IStream in(const_cast<std::uint8_t*>(data), static_cast<std::uint32_t>(size));
+    ros::serialization::deserialize(in, msg);
+    if (in.getLength() != 0) throw InputError(where + ": bytes after the message");
+  } catch (const ros::Exception& e) {
+    throw InputError(where + ": not a whole message: " + e.what());
+  }
+  return msg;
+}
+
+// A grid's payload: the grid's frame and exact origin pose (a serialized PoseStamped, so that
+// the base station's message is the robot's bit for bit), then the encoded cells.
+std::vector<std::uint8_t> gridPayload(const multilevel_mapping::LevelGrid& msg,
+                                      const std::vector<std::uint8_t>& cells) {
+  geometry_msgs::PoseStamped place;
+  place.header.frame_id = msg.header.frame_id;
+  place.pose = msg.grid.info.origin;
+  std::vector<std::uint8_t> payload = serialize(place);
+  const auto length = static_cast<std::uint32_t>(payload.size());
+  std::vector<std::uint8_t> out(4);
+  for (int b = 0; b < 4; ++b) out[static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(length >> (8 * b));
+  out.insert(out.end(), payload.begin(), payload.end());
+  out.insert(out.end(), cells.begin(), cells.end());
+  return out;
+}
+
+link::GridImage gridImageOf(const multilevel_mapping::LevelGrid& msg) {
+  link::GridImage grid;
+  grid.level = msg.level_id;
+  grid.level_height_m = msg.level_height_m;
+  grid.resolution_m = msg.grid.info.resolution;
+  grid.width = static_cast<int>(msg.grid.info.width);
+  grid.height = static_cast<int>(msg.grid.info.height);
+  grid.origin = toPose2(ros_conversions::fromPoseMsg(msg.grid.info.origin));
+  grid.cells = msg.grid.data;
+  return grid;
+}
+
+}  // namespace
+
+LinkSender::LinkSender(ros::NodeHandle nh, std::string robot, LinkSenderConfig config)
+    : nh_(nh),
+      robot_(std::move(robot)),
+      config_(std::move(config)),
+      queue_(link::OutboundQueue::Options{config_.queue_dir,
+                                          static_cast<std::size_t>(config_.max_queue_mb) << 20,
+                                          config_.resend_after_s, config_.max_resend_after_s}) {
+  for (const std::string& problem : queue_.loadProblems()) {
+    ROS_WARN("%s: link queue: %s", robot_.c_str(), problem.c_str());
+  }
+  if (queue_.size() > 0) {
+    ROS_INFO("%s: link queue resumed from %s: %zu packets (%zu bytes) wait to be sent",
+             robot_.c_str(), config_.queue_dir.c_str(), queue_.size(), queue_.bytesWaiting());
+  }
+  uplink_pub_ = nh_.advertise<multilevel_mapping::LinkUplink>(topics::kUplink, 100);
+  ros::SubscribeOptions options = ros::SubscribeOptions::create<multilevel_mapping::LinkAck>(
+      topics::kDownlink, 100,
+      [this](const multilevel_mapping::LinkAck::ConstPtr& msg) {
+        acks_.push_back(*msg);
+        last_downlink_stamp_ = std::max(last_downlink_stamp_, msg->header.stamp);
+      },
+      ros::VoidPtr(), &downlink_queue_);
+  downlink_sub_ = nh_.subscribe(options);
+  idle_timer_ = nh_.createWallTimer(ros::WallDuration(0.25), [this](const ros::WallTimerEvent&) { onIdleTimer(); });
+}
+
+void LinkSender::onIdleTimer() {
+  if (!last_frame_wall_) return;  // nothing to stamp an uplink with before the first frame
+  const double idle_s = (ros::WallTime::now() - *last_frame_wall_).toSec();
+  if (idle_s < (run_done_ ? 0.2 : 5.0)) return;
+  downlink_queue_.callAvailable();
+  takeAcks(last_frame_stamp_.toSec() + idle_s);
+  // Done once the base station has been told that nothing is left.
+  if (queue_.size() == 0 && last_published_queued_ == 0) return;
+  // The resend clock runs on in wall time from the last frame.
+  publish(last_frame_stamp_, last_frame_stamp_.toSec() + idle_s);
+}
+
+void LinkSender::queueGrid(const multilevel_mapping::LevelGrid& msg) {
+  link::GridImage grid = gridImageOf(msg);
+  const std::string stream = gridStream(grid.level);
+  const auto it = levels_.find(grid.level);
+  const bool delta =
+      it != levels_.end() &&
+      queue_.bytesWaiting(stream) < static_cast<std::size_t>(config_.snapshot_above_kb) * 1024;
+  // encodeGrid falls back to a whole grid when the base does not fit; the kind must say so.
+  bool coded_as_delta = false;
+  const std::vector<std::uint8_t> cells =
+      link::encodeGrid(delta ? &it->second.grid : nullptr, grid, &coded_as_delta);
+  std::vector<std::uint8_t> payload = gridPayload(msg, cells);
+  LevelState& state = levels_[grid.level];
+  state.seq = queue_.push(coded_as_delta ? link::PacketKind::kDelta : link::PacketKind::kSnapshot,
+                          stream, state.seq, msg.header.stamp.toSec(), std::move(payload));
+  state.grid = std::move(grid);
+}
+
+void LinkSender::queuePose(const geometry_msgs::PoseStamped& msg) {
+  queue_.push(link::PacketKind::kStandalone, kPoseStream, 0, msg.header.stamp.toSec(), serialize(msg));
+}
+
+void LinkSender::takeAcks(double clock_s) {
+  const std::uint64_t before = queue_.stats().acknowledged;
+  for (const multilevel_mapping::LinkAck& ack : acks_) {
+    queue_.acknowledge(link::Ack{ack.through, std::vector<std::uint64_t>(ack.also.begin(), ack.also.end())});
+  }
+  acks_.clear();
+  if (queue_.stats().acknowledged == before) return;
+  // Acknowledgements again after a silence: the link is back, so what waits goes now rather
+  // than after its backed-off resend interval.
+  if (last_ack_progress_s_ && clock_s - *last_ack_progress_s_ > config_.resend_after_s && queue_.size() > 0) {
+    ROS_INFO("%s: link back after %.1f s without acknowledgements: resending the %zu packets "
+             "(%zu bytes) that wait", robot_.c_str(), clock_s - *last_ack_progress_s_, queue_.size(),
+             queue_.bytesWaiting());
+    queue_.resendAll();
+  }
+  last_ack_progress_s_ = clock_s;
+}
+
+void LinkSender::sendFrame(const ros::Time& frame_stamp) {
+  if (config_.wait_for_downlink) {
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(config_.downlink_wait_s);
+    while (last_downlink_stamp_ < frame_stamp && ros::ok() && ros::WallTime::now() < deadline) {
+      downlink_queue_.callAvailable(ros::WallDuration(0.001));
+    }
+    if (last_downlink_stamp_ < frame_stamp) {
+      ROS_WARN_THROTTLE(10.0, "%s: no acknowledgements on %s for t = %.2f s within %.1f s: sending without them",
+                        robot_.c_str(), downlink_sub_.getTopic().c_str(), frame_stamp.toSec(),
+                        config_.downlink_wait_s);
+    }
+  } else {
+    downlink_queue_.callAvailable();
+  }
+  last_frame_stamp_ = frame_stamp;
+  last_frame_wall_ = ros::WallTime::now();
+  publish(frame_stamp, frame_stamp.toSec());
+}
+
+void LinkSender::publish(const ros::Time& stamp, double clock_s) {
+  takeAcks(clock_s);
+  multilevel_mapping::LinkUplink msg;
+  msg.header.stamp = stamp;
+  msg.robot_id = robot_;
+  for (const link::Packet* packet : queue_.due(clock_s)) {
+    multilevel_mapping::LinkPacket& out = msg.packets.emplace_back();
+    out.seq = packet->seq;
+    out.kind = static_cast<std::uint8_t>(packet->kind);
+    out.base_seq = packet->base_seq;
+    out.stream = packet->stream;
+    out.stamp = packet->stamp_s;
+    out.payload = packet->payload;
+  }
+  msg.queued = static_cast<std::uint32_t>(queue_.size());
+  last_published_queued_ = msg.queued;
+  msg.bytes_sent = queue_.stats().bytes_sent;
+  msg.packets_resent = queue_.stats().resent;
+  msg.raw_sensor_bytes = raw_sensor_bytes_;
+  uplink_pub_.publish(msg);
+}
+
+LinkReceiver::LinkReceiver(ros::NodeHandle nh, std::string robot, const std::string& uplink_topic,
+                           const std::string& ack_topic, GridHandler on_grid, PoseHandler on_pose,
+                           std::function<void(const ros::Time&)> on_uplink)
+    : robot_(std::move(robot)),
+      on_grid_(std::move(on_grid)),
+      on_pose_(std::move(on_pose)),
+      on_uplink_(std::move(on_uplink)) {
+  ack_pub_ = nh.advertise<multilevel_mapping::LinkAck>(ack_topic, 100);
+  sub_ = nh.subscribe<multilevel_mapping::LinkUplink>(
+      uplink_topic, 1000,
+      [this](const multilevel_mapping::LinkUplink::ConstPtr& msg) { onUplink(*msg); });
+}
+
+void LinkReceiver::onUplink(const multilevel_mapping::LinkUplink& msg) {
+  stats_.bytes_received += ros::serialization::serializationLength(msg);
+  stats_.robot_bytes_sent = std::max(stats_.robot_bytes_sent, msg.bytes_sent);
+  stats_.robot_packets_resent = std::max(stats_.robot_packets_resent, msg.packets_resent);
+  stats_.robot_raw_sensor_bytes = std::max(stats_.robot_raw_sensor_bytes, msg.raw_sensor_bytes);
+  stats_.robot_queued = msg.queued;
+  if (stats_.first_stamp_s < 0) stats_.first_stamp_s = msg.header.stamp.toSec();
+  stats_.last_stamp_s = std::max(stats_.last_stamp_s, msg.header.stamp.toSec());
+  for (const multilevel_mapping::LinkPacket& in : msg.packets) {
+    link::Packet packet;
+    packet.seq = in.seq;
+    packet.kind = static_cast<link::PacketKind>(std::min<std::uint8_t>(in.kind, 2));
+    packet.base_seq = in.base_seq;
+    packet.stream = in.stream;
+    packet.stamp_s = in.stamp;
+    packet.payload = in.payload;
+    if (in.seq == 0 || in.kind > 2 || (packet.kind == link::PacketKind::kDelta && in.base_seq >= in.seq)) {
+      ROS_ERROR_THROTTLE(5.0, "base_station: %s link packet %llu (kind %u, base %llu) is malformed: dropped",
+                         robot_.c_str(), static_cast<unsigned long long>(in.seq), in.kind,
+                         static_cast<unsigned long long>(in.base_seq));
+      continue;
+    }
+    for (const link::Packet& ready : streams_.receive(std::move(packet))) apply(ready);
+  }
+  stats_.duplicates = streams_.stats().duplicates;
+  stats_.applied = streams_.stats().applied;
+  multilevel_mapping::LinkAck ack;
+  ack.header.stamp = msg.header.stamp;
+  ack.header.frame_id = ros::this_node::getName();
+  ack.robot_id = robot_;
+  const link::Ack state = streams_.ack();
+  ack.through = state.through;
+  ack.also.assign(state.also.begin(), state.also.end());
+  ack_pub_.publish(ack);
+  if (on_uplink_) on_uplink_(msg.header.stamp);
+}
+
+void LinkReceiver::apply(const link::Packet& packet) {
+  const std::string where = robot_ + " link packet " + std::to_string(packet.seq) + " (" + packet.stream + ")";
+  try {
+    if (packet.stream == kPoseStream) {
+      on_pose_(deserialize<geometry_msgs::PoseStamped>(packet.payload.data(), packet.payload.size(), where));
+      return;
+    }
+    if (packet.payload.size() < 4) throw InputError(where + ": truncated grid payload");
+    const std::size_t place_size = packet.payload[0] | packet.payload[1] << 8 |
+                                   packet.payload[2] << 16 | static_cast<std::size_t>(packet.payload[3]) << 24;
+    if (place_size > packet.payload.size() - 4) throw InputError(where + ": truncated grid payload");
+    const auto place = deserialize<geometry_msgs::PoseStamped>(packet.payload.data() + 4, place_size, where);
+    const std::vector<std::uint8_t> cells(packet.payload.begin() + 4 + static_cast<std::ptrdiff_t>(place_size),
+                                          packet.payload.end());
+    const auto held = grids_.find(packet.stream);
+    const link::GridImage* base =
+        packet.kind == link::PacketKind::kDelta && held != grids_.end() ? &held->second : nullptr;
+    link::GridImage grid = link::decodeGrid(base, cells, where);
+    multilevel_mapping::LevelGrid msg;
+    msg.header.stamp = ros::Time(packet.stamp_s);
+    msg.header.frame_id = place.header.frame_id;
+    msg.robot_id = robot_;
+    msg.level_id = grid.level;
+    msg.level_height_m = grid.level_height_m;
+    msg.grid.header = msg.header;
+    msg.grid.info.map_load_time = msg.header.stamp;
+    msg.grid.info.resolution = static_cast<float>(grid.resolution_m);
+    msg.grid.info.width = static_cast<std::uint32_t>(grid.width);
+    msg.grid.info.height = static_cast<std::uint32_t>(grid.height);
+    msg.grid.info.origin = place.pose;
+    msg.grid.data = grid.cells;
+    grids_[packet.stream] = std::move(grid);
+    on_grid_(msg);
+  } catch (const InputError& e) {
+    // A packet that cannot be applied is dropped; a delta stream then waits for the next
+    // snapshot (the robot sends one when its queue of increments grows).
+    ROS_ERROR_THROTTLE(5.0, "base_station: %s", e.what());
+  }
+}
+
+}  // namespace mlm::link_ros

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Store-and-forward over a lossy link: the demo on two_level_ramp three times, the follower's
+# grids and poses going to the base station (1) directly, (2) over the world's lossy link
+# (2 % loss and more in the far rooms, 20-170 ms, reordering) and (3) over that link with the
+# follower out of range from 100 s to 160 s of sim time. The base station's merged maps must be
+# the same bit for bit, with every pose, and run (3) must show the outage and the resends.
+#   tests/link_outage_test.sh <build folder>
+set -euo pipefail
+export MLM_BUILD_DIR="$1"
+source "$(dirname "${BASH_SOURCE[0]}")/../scripts/env.sh"
+work="$(realpath -m "${MLM_BUILD_DIR}")/link_outage_test"  # absolute: nodes run in ROS_HOME
+rm -rf "${work}"
+mkdir -p "${work}"
+export ROS_HOME="${work}/ros"
+
+free_port() { /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])'; }
+launch() {  # launch <log> <args...>: its own master, so nothing else on the machine matters
+  local log="$1" port; shift
+  port=$(free_port)
+  ROS_MASTER_URI="http://localhost:${port}" timeout 600 roslaunch -p "${port}" multilevel_mapping \
+    demo.launch "$@" > "${log}" 2>&1 || true
+}
+
+world="$(dirname "${BASH_SOURCE[0]}")/../sim/worlds/two_level_ramp.yaml"
+/usr/bin/python3 - "${world}" "${work}/outage.yaml" <<'PY'
+import sys, yaml
+world = yaml.safe_load(open(sys.argv[1]))
+world["link"]["outages"] = [{"robot": "follower", "from_s": 100.0, "to_s": 160.0}]
+yaml.safe_dump(world, open(sys.argv[2], "w"))
+PY
+
+launch "${work}/direct.log" output_dir:="${work}/direct"
+launch "${work}/lossy.log" link:=true output_dir:="${work}/lossy"
+launch "${work}/outage.log" link:=true world_file:="${work}/outage.yaml" \
+  link_queue_dir:="${work}/follower_queue" output_dir:="${work}/outage"
+
+/usr/bin/python3 - "${work}" <<'PY'
+import json, os, re, sys
+work = sys.argv[1]
+ok = True
+def check(condition, what):
+    global ok
+    print(("ok:   " if condition else "FAIL: ") + what)
+    ok = ok and condition
+runs = {}
+for run in ("direct", "lossy", "outage"):
+    path = f"{work}/{run}/report.json"
+    check(os.path.exists(path), f"{run} run wrote its report (log: {work}/{run}.log)")
+    if not os.path.exists(path):
+        sys.exit(1)
+    runs[run] = json.load(open(path))
+direct = runs["direct"]["robots"]["follower"]
+for run in ("lossy", "outage"):
+    robot = runs[run]["robots"]["follower"]
+    check(robot["samples"] == direct["samples"], f"{run}: {robot['samples']} of {direct['samples']} poses")
+    check(robot["levels_visited"] == direct["levels_visited"], f"{run}: levels {robot['levels_visited']}")
+    for level in direct["levels_visited"]:
+        a = open(f"{work}/direct/map_level_{level}.pgm", "rb").read()
+        b = open(f"{work}/{run}/map_level_{level}.pgm", "rb").read()
+        check(a == b, f"{run}: merged map level {level} equals the direct run's cell for cell")
+    link = runs[run]["link"]["follower"]
+    check(link["queued_at_end"] == 0, f"{run}: the follower's queue is empty at the end")
+    print(f"      {run}: link {json.dumps(link)}")
+log = open(f"{work}/outage.log").read()
+check(re.search(r"link of follower lost at 100\.0 s", log) is not None, "outage: the link went at 100 s")
+check(re.search(r"link of follower back at 160\.0 s", log) is not None, "outage: and came back at 160 s")
+check(runs["outage"]["link"]["follower"]["packets_resent"] > runs["lossy"]["link"]["follower"]["packets_resent"],
+      "outage: more resends than without it")
+check(len(os.listdir(f"{work}/follower_queue")) <= 1, "outage: the on-disk queue is empty but for its seq file")
+print("1 passed, 0 failed" if ok else "0 passed, 1 failed")
+sys.exit(0 if ok else 1)
+PY
