@@ -17,3 +17,9 @@ target_link_libraries(follower_icp_bench PRIVATE mlm_follower_core mlm_scan_grap
 target_compile_options(follower_icp_bench PRIVATE -Wno-array-bounds)
 target_compile_definitions(follower_icp_bench PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mlm_target_options(follower_icp_bench)
+
+# Grid increments over the robots' link against whole grids and raw scans (the Intel log).
+add_executable(link_bench link_bench.cpp)
+target_link_libraries(link_bench PRIVATE mlm_link mlm_logs benchmark::benchmark)
+target_compile_definitions(link_bench PRIVATE MLM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+mlm_target_options(link_bench)

@@ -1,5 +1,5 @@
 # Fuzz targets for the parsers of files people hand us: world YAML, map_server maps, laser logs,
-# node parameter files. Built in every build: with -DMLM_FUZZ=ON (clang; scripts/fuzz.sh, make
+# node parameter files; and of what arrives over the robots' link (packets, grid increments). Built in every build: with -DMLM_FUZZ=ON (clang; scripts/fuzz.sh, make
 # fuzz) they link libFuzzer; otherwise fuzz/replay_main.cpp, and ctest feeds each its seeds and
 # the crashers found so far (fuzz/regressions/<target>/), so a fixed crash stays fixed.
 option(MLM_FUZZ "Link the fuzz targets with libFuzzer (needs clang and -fsanitize=fuzzer-no-link)" OFF)
@@ -23,5 +23,6 @@ endfunction()
 mlm_add_fuzz_target(world ${PROJECT_SOURCE_DIR}/sim/worlds mlm_sim_core)
 mlm_add_fuzz_target(map_server ${MLM_FUZZ_DIR}/seeds/map_server mlm_common)
 mlm_add_fuzz_target(laser_log ${MLM_FUZZ_DIR}/seeds/laser_log mlm_logs)
+mlm_add_fuzz_target(link ${MLM_FUZZ_DIR}/seeds/link mlm_link)
 mlm_add_fuzz_target(config ${PROJECT_SOURCE_DIR}/config
                     mlm_sim_core mlm_follower_core mlm_leader_core mlm_base_station_core)

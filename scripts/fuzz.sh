@@ -5,16 +5,17 @@
 # A crash, a leak, undefined behaviour, an exception other than InputError, a 10 s input or
 # 2 GiB of memory fails the run and leaves the input in build_sanitize/fuzz_crashes/<target>/;
 # once fixed it goes into fuzz/regressions/<target>/, which every ctest run replays.
-#   scripts/fuzz.sh [target...]     targets: world map_server laser_log config (default: all)
+#   scripts/fuzz.sh [target...]     targets: world map_server laser_log link config (default: all)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/sanitize_build.sh"
 seconds="${FUZZ_SECONDS:-60}"
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(world map_server laser_log config)
+[ ${#targets[@]} -eq 0 ] && targets=(world map_server laser_log link config)
 declare -A seeds=(
   [world]="${MLM_ROOT}/sim/worlds"
   [map_server]="${MLM_ROOT}/fuzz/seeds/map_server"
   [laser_log]="${MLM_ROOT}/fuzz/seeds/laser_log"
+  [link]="${MLM_ROOT}/fuzz/seeds/link"
   [config]="${MLM_ROOT}/config"
 )
 for target in "${targets[@]}"; do

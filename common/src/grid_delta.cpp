@@ -20,7 +20,7 @@ constexpr char kWireMagic[4] = {'M', 'L', 'G', 'Z'};
 constexpr char kBodyMagic[4] = {'M', 'L', 'G', 'D'};
 constexpr std::uint8_t kFormat = 1;
 constexpr std::uint8_t kHasBase = 1;
-constexpr std::size_t kMaxCells = std::size_t{1} << 28;  // 16 km x 16 km at 0.05 m: far above any real grid
+constexpr std::size_t kMaxCells = std::size_t{1} << 26;  // 410 m x 410 m at 0.05 m: above any real level
 
 std::uint32_t crcOf(const std::vector<std::int8_t>& cells) {
   return static_cast<std::uint32_t>(
