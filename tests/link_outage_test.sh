@@ -2,8 +2,9 @@
 # Store-and-forward over a lossy link: the demo on two_level_ramp three times, the follower's
 # grids and poses going to the base station (1) directly, (2) over the world's lossy link
 # (2 % loss and more in the far rooms, 20-170 ms, reordering) and (3) over that link with the
-# follower out of range from 100 s to 160 s of sim time. The base station's merged maps must be
-# the same bit for bit, with every pose, and run (3) must show the outage and the resends.
+# follower out of range from 100 s to 160 s of sim time, twice. The base station's merged maps
+# must be the same bit for bit, with every pose; run (3) must show the outage and the resends,
+# and its repeat the same link figures (lockstep: the link's draws and resends repeat).
 #   tests/link_outage_test.sh <build folder>
 set -euo pipefail
 export MLM_BUILD_DIR="$1"
@@ -33,6 +34,7 @@ launch "${work}/direct.log" output_dir:="${work}/direct"
 launch "${work}/lossy.log" link:=true output_dir:="${work}/lossy"
 launch "${work}/outage.log" link:=true world_file:="${work}/outage.yaml" \
   link_queue_dir:="${work}/follower_queue" output_dir:="${work}/outage"
+launch "${work}/repeat.log" link:=true world_file:="${work}/outage.yaml" output_dir:="${work}/repeat"
 
 /usr/bin/python3 - "${work}" <<'PY'
 import json, os, re, sys
@@ -43,7 +45,7 @@ def check(condition, what):
     print(("ok:   " if condition else "FAIL: ") + what)
     ok = ok and condition
 runs = {}
-for run in ("direct", "lossy", "outage"):
+for run in ("direct", "lossy", "outage", "repeat"):
     path = f"{work}/{run}/report.json"
     check(os.path.exists(path), f"{run} run wrote its report (log: {work}/{run}.log)")
     if not os.path.exists(path):
@@ -67,6 +69,12 @@ check(re.search(r"link of follower back at 160\.0 s", log) is not None, "outage:
 check(runs["outage"]["link"]["follower"]["packets_resent"] > runs["lossy"]["link"]["follower"]["packets_resent"],
       "outage: more resends than without it")
 check(len(os.listdir(f"{work}/follower_queue")) <= 1, "outage: the on-disk queue is empty but for its seq file")
+# bytes_received also counts the deliveries after the run, which go by wall time.
+keys = ("bytes_sent", "packets_resent", "duplicates_discarded", "raw_scan_bytes")
+check(all(runs["repeat"]["link"]["follower"][k] == runs["outage"]["link"]["follower"][k] for k in keys),
+      "repeat: the same " + ", ".join(keys))
+check(runs["repeat"]["robots"]["follower"]["ate_rmse_m"] == runs["outage"]["robots"]["follower"]["ate_rmse_m"],
+      "repeat: the same ATE")
 print("1 passed, 0 failed" if ok else "0 passed, 1 failed")
 sys.exit(0 if ok else 1)
 PY

@@ -4,6 +4,7 @@
 #include "multilevel_mapping/common/store_forward.hpp"
 
 #include "multilevel_mapping/common/grid_delta.hpp"
+#include "multilevel_mapping/common/link_config.hpp"
 #include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
@@ -202,6 +203,36 @@ TEST(InboundStreams, ASnapshotReplacesMissingDeltas) {
   const Ack ack = in.ack();
   EXPECT_EQ(ack.through, 1u);
   EXPECT_EQ(ack.also, (std::vector<std::uint64_t>{3, 5, 6}));
+}
+
+TEST(LinkSenderConfig, ReadsEveryKeyAndNamesABadOne) {
+  mlm::ConfigReader reader = mlm::ConfigReader::fromString(
+      "{enabled: true, queue_dir: /tmp/q, resend_after_s: 1.5, max_resend_after_s: 12, "
+      "max_queue_mb: 8, snapshot_above_kb: 64, wait_for_downlink: true, downlink_wait_s: 3}",
+      "follower.yaml: link");
+  mlm::link::LinkSenderConfig config;
+  mlm::link::loadLinkSenderConfig(reader, config);
+  EXPECT_TRUE(config.enabled);
+  EXPECT_EQ(config.queue_dir, "/tmp/q");
+  EXPECT_DOUBLE_EQ(config.resend_after_s, 1.5);
+  EXPECT_DOUBLE_EQ(config.max_resend_after_s, 12.0);
+  EXPECT_EQ(config.max_queue_mb, 8);
+  EXPECT_EQ(config.snapshot_above_kb, 64);
+  EXPECT_TRUE(config.wait_for_downlink);
+  EXPECT_DOUBLE_EQ(config.downlink_wait_s, 3.0);
+  const auto error = [](const std::string& yaml) {
+    return inputErrorOf([&] {
+      mlm::ConfigReader r = mlm::ConfigReader::fromString(yaml, "follower.yaml: link");
+      mlm::link::LinkSenderConfig c;
+      mlm::link::loadLinkSenderConfig(r, c);
+    });
+  };
+  EXPECT_TRUE(has(error("{resend_after_s: 0}"), "follower.yaml: link: resend_after_s: must be a positive"));
+  EXPECT_TRUE(has(error("{resend_after_s: 5, max_resend_after_s: 2}"), "max_resend_after_s: must be a number of seconds >= resend_after_s"));
+  EXPECT_TRUE(has(error("{max_queue_mb: 0}"), "max_queue_mb: must be in [1, 65536]"));
+  EXPECT_TRUE(has(error("{snapshot_above_kb: 0}"), "snapshot_above_kb: must be at least 1"));
+  EXPECT_TRUE(has(error("{downlink_wait_s: -1}"), "downlink_wait_s: must be a positive"));
+  EXPECT_TRUE(has(error("{resend_s: 1}"), "resend_s"));
 }
 
 // ---- A lossy link end to end --------------------------------------------------------------
