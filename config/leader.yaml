@@ -13,3 +13,12 @@ ramp_detector:                # the camera's ramp detector (models/ramp_detector
   max_detections: 8           # per image
 ramp_match_m: 1.5             # a detection within this of a known ramp's entrance is that ramp [m]
 ramp_confirmations: 3         # detections that make a ramp new: its entrance goes out on ramp_goal
+link:                         # store-and-forward of grids and poses to the base station
+  enabled: false              # true: also send them on link/uplink (the base station's linked_robots)
+  queue_dir: ""               # on-disk queue, resumed after a restart ("": memory only)
+  resend_after_s: 2.0         # resend what is not acknowledged after this [s]
+  max_resend_after_s: 30.0    # each further resend waits twice as long, up to this [s]
+  max_queue_mb: 64            # bound on the queue; the oldest poses go first above it [MiB]
+  snapshot_above_kb: 512      # a grid goes whole once this much of its level waits [KiB]
+  wait_for_downlink: false    # wait for each frame's acknowledgements (sim_node's relay, lockstep)
+  downlink_wait_s: 2.0        # wall time to wait for them [s]

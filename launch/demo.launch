@@ -23,12 +23,12 @@
   <arg name="levels_from_leader" value="$(eval arg('leader') and not arg('levels_from_world'))"/>
   <arg name="lockstep" default="$(eval not arg('rviz'))"/>
   <arg name="realtime_factor" default="$(eval 1.0 if arg('rviz') else 0.0)"/>
-  <!-- link:=true: the follower sends its grids and poses to the base station over the
+  <!-- link:=true: the robots send their grids and poses to the base station over the
        store-and-forward link, which sim_node relays through the world's link model (a perfect
-       link when the world has none); link_queue_dir keeps the follower's queue on disk -->
+       link when the world has none); link_queue_dir/<robot> keeps each robot's queue on disk -->
   <arg name="link" default="false"/>
   <arg name="link_queue_dir" default=""/>
-  <arg name="linked" value="$(eval '[follower]' if arg('link') else '[]')"/>
+  <arg name="linked" value="$(eval ('[follower, leader]' if arg('leader') else '[follower]') if arg('link') else '[]')"/>
   <!-- Nodes the first frame waits for besides the pipeline, e.g. "[/recorder]" (record.launch) -->
   <arg name="wait_for_nodes" default="[]"/>
 
@@ -46,12 +46,15 @@
     <arg name="robot" value="follower"/>
     <arg name="drive" value="$(arg drive)"/>
     <arg name="link" value="$(arg link)"/>
-    <arg name="link_queue_dir" value="$(arg link_queue_dir)"/>
+    <arg name="link_queue_dir" value="$(eval arg('link_queue_dir') + '/follower' if arg('link_queue_dir') else '')"/>
     <arg name="wait_for_downlink" value="$(eval arg('link') and arg('lockstep'))"/>
   </include>
   <include if="$(arg leader)" file="$(find multilevel_mapping)/launch/leader.launch">
     <arg name="robot" value="leader"/>
     <arg name="export_dir" value="$(arg output_dir)"/>
+    <arg name="link" value="$(arg link)"/>
+    <arg name="link_queue_dir" value="$(eval arg('link_queue_dir') + '/leader' if arg('link_queue_dir') else '')"/>
+    <arg name="wait_for_downlink" value="$(eval arg('link') and arg('lockstep'))"/>
   </include>
   <include file="$(find multilevel_mapping)/launch/base_station.launch">
     <arg name="robots" value="$(arg robots)"/>

@@ -6,12 +6,19 @@
   <arg name="config" default="$(find multilevel_mapping)/config/leader.yaml"/>
   <arg name="export_dir" default=""/>
   <arg name="ramp_model" default="$(find multilevel_mapping)/models/ramp_detector.onnx"/>
+  <!-- as in follower.launch: the store-and-forward link to the base station -->
+  <arg name="link" default="false"/>
+  <arg name="link_queue_dir" default=""/>
+  <arg name="wait_for_downlink" default="false"/>
   <group ns="$(arg robot)">
     <node pkg="multilevel_mapping" type="leader_node" name="leader_node" output="screen">
       <rosparam command="load" file="$(arg config)"/>
       <param name="robot_id" value="$(arg robot)"/>
       <param name="export_dir" value="$(arg export_dir)"/>
       <param name="ramp_detector/model" value="$(arg ramp_model)"/>
+      <param name="link/enabled" value="$(arg link)"/>
+      <param name="link/queue_dir" value="$(arg link_queue_dir)"/>
+      <param name="link/wait_for_downlink" value="$(arg wait_for_downlink)"/>
     </node>
   </group>
 </launch>

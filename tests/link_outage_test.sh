@@ -33,7 +33,7 @@ PY
 launch "${work}/direct.log" output_dir:="${work}/direct"
 launch "${work}/lossy.log" link:=true output_dir:="${work}/lossy"
 launch "${work}/outage.log" link:=true world_file:="${work}/outage.yaml" \
-  link_queue_dir:="${work}/follower_queue" output_dir:="${work}/outage"
+  link_queue_dir:="${work}/queues" output_dir:="${work}/outage"
 launch "${work}/repeat.log" link:=true world_file:="${work}/outage.yaml" output_dir:="${work}/repeat"
 
 /usr/bin/python3 - "${work}" <<'PY'
@@ -68,7 +68,7 @@ check(re.search(r"link of follower lost at 100\.0 s", log) is not None, "outage:
 check(re.search(r"link of follower back at 160\.0 s", log) is not None, "outage: and came back at 160 s")
 check(runs["outage"]["link"]["follower"]["packets_resent"] > runs["lossy"]["link"]["follower"]["packets_resent"],
       "outage: more resends than without it")
-check(len(os.listdir(f"{work}/follower_queue")) <= 1, "outage: the on-disk queue is empty but for its seq file")
+check(len(os.listdir(f"{work}/queues/follower")) <= 1, "outage: the on-disk queue is empty but for its seq file")
 # bytes_received also counts the deliveries after the run, which go by wall time.
 keys = ("bytes_sent", "packets_resent", "duplicates_discarded", "raw_scan_bytes")
 check(all(runs["repeat"]["link"]["follower"][k] == runs["outage"]["link"]["follower"][k] for k in keys),

@@ -20,7 +20,7 @@ add_library(mlm_leader_core
   src/node_config.cpp)
 target_include_directories(mlm_leader_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_leader_core PUBLIC mlm_leader_features mlm_leader_floor mlm_leader_map
-                      mlm_leader_odometry)
+                      mlm_leader_odometry mlm_link)
 mlm_target_options(mlm_leader_core)
 
 # mlm_leader_ros: sensor_msgs <-> the core; leader_node: the thin shell.
@@ -32,7 +32,7 @@ mlm_target_options(mlm_leader_ros)
 
 add_executable(leader_node src/leader_node.cpp)
 target_link_libraries(leader_node PRIVATE mlm_leader_core mlm_leader_ramps mlm_leader_ros
-                      mlm_follower_ros)
+                      mlm_follower_ros mlm_link_ros)
 mlm_target_options(leader_node)
 
 mlm_add_gtest(leader_mapper_test mlm_leader_core mlm_sim_core)

@@ -12,6 +12,7 @@
 #include "multilevel_mapping/leader/node_config.hpp"
 #include "multilevel_mapping/leader/ramp_detector.hpp"
 #include "multilevel_mapping/leader/ramp_fusion.hpp"
+#include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/EdgeFeatures.h>
@@ -101,6 +102,7 @@ class LeaderNode {
     odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &LeaderNode::onOdometry, this);
     imu_sub_ = nh_.subscribe(topics::kImu, 2000, &LeaderNode::onImu, this);
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &LeaderNode::onSimStatus, this);
+    if (config_.link.enabled) link_.emplace(nh_, config_.robot_id, config_.link);
     startRampDetector();
   }
 
@@ -109,6 +111,7 @@ class LeaderNode {
  private:
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     const ros::Time stamp = msg->header.stamp;
+    if (link_) link_->countRawSensorBytes(ros::serialization::serializationLength(*msg));
     if (const auto problem = cloudProblem(*msg)) {
       ROS_WARN_THROTTLE(5.0, "[%s] cloud at %.3f s on %s skipped: %s", config_.robot_id.c_str(),
                         stamp.toSec(), points_sub_.getTopic().c_str(), problem->c_str());
@@ -145,6 +148,7 @@ class LeaderNode {
   }
 
   void onSimStatus(const multilevel_mapping::SimStatus::ConstPtr& msg) {
+    if (msg->done && link_) link_->setRunDone();
     if (msg->done && !final_stamp_) {
       final_stamp_ = msg->header.stamp;
       finishIfDue();
@@ -459,6 +463,7 @@ class LeaderNode {
 
   /// Tells the simulator's lockstep that the frame at `stamp` was consumed.
   void acknowledge(const ros::Time& stamp) {
+    if (link_) link_->sendFrame(stamp);  // the frame's packets go out before it is done
     std_msgs::Header done;
     done.stamp = stamp;
     done.frame_id = ros::this_node::getName();
@@ -471,6 +476,7 @@ class LeaderNode {
     pose.header.frame_id = config_.map_frame;
     pose.pose = ros_conversions::toPoseMsg(result.T_map_base);
     pose_pub_.publish(pose);
+    if (link_) link_->queuePose(pose);
     // map -> odom such that map -> odom -> base_link gives the estimate (odom -> base_link is
     // the wheels' planar pose, as the simulator and a base driver publish it).
     const Pose2& w = input.T_odom_base;
@@ -496,6 +502,7 @@ class LeaderNode {
       msg.grid = ros_conversions::toOccupancyGridMsg(grid, config_.map_frame, last_stamp_,
                                                      grid.levelHeight());
       grid_pub_.publish(msg);
+      if (link_) link_->queueGrid(msg);
     }
     publishTiming("leader_scan", scan_timings_ms_);
     publishTiming("leader_odometry", odometry_timings_ms_);
@@ -588,6 +595,7 @@ class LeaderNode {
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   ros::Publisher pose_pub_, scan_pub_, features_pub_, grid_pub_, ramps_pub_, timing_pub_, done_pub_;
+  std::optional<link_ros::LinkSender> link_;  // config_.link.enabled
   ros::Publisher detections_pub_, ramp_goal_pub_;
   ros::Subscriber points_sub_, odom_sub_, imu_sub_, status_sub_, image_sub_, info_sub_;
 };

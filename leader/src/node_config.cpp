@@ -30,6 +30,7 @@ void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot
   reader.get("max_cloud_points", config.max_cloud_points);
   reader.getSection("mapper", config.mapper, loadLeaderMapperConfig);
   reader.getSection("ramp_detector", config.ramp_detector, loadRampDetectorConfig);
+  reader.getSection("link", config.link, link::loadLinkSenderConfig);
   reader.get("ramp_match_m", config.ramp_match_m);
   reader.get("ramp_confirmations", config.ramp_confirmations);
   reader.rejectUnknownKeys();

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "multilevel_mapping/common/config.hpp"
+#include "multilevel_mapping/common/link_config.hpp"
 #include "multilevel_mapping/leader/leader_mapper.hpp"
 #include "multilevel_mapping/leader/ramp_detector.hpp"
 #include "multilevel_mapping/leader/ramp_fusion.hpp"
@@ -35,6 +36,7 @@ struct LeaderNodeConfig {
   double ramp_match_m = 1.5;
   /// A ramp is new (its entrance sent as the follower's goal) at this many detections.
   int ramp_confirmations = 3;
+  link::LinkSenderConfig link;  ///< section `link`: grids and poses to the base station
 };
 
 /// Reads the keys above (section `mapper` as loadLeaderMapperConfig; the ramp detector's
