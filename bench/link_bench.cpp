@@ -116,43 +116,37 @@ void reportTotals(benchmark::State& state, double log_bytes) {
   state.counters["ratio_to_raw_scans"] = log_bytes / data.raw_scan_bytes;
 }
 
-void GridLink_increment(benchmark::State& state) {
+// One publication per iteration, round the log: `send(i)` makes what would go on the wire.
+template <typename Send>
+void everyPublication(benchmark::State& state, double log_bytes, Send&& send) {
   if (skipWithoutData(state)) return;
-  const std::vector<GridImage>& grids = intel().grids;
   std::size_t i = 0;
   for (auto _ : state) {
-    const GridImage* base = i == 0 ? nullptr : &grids[i - 1];
-    const std::vector<std::uint8_t> packet = mlm::link::encodeGrid(base, grids[i]);
-    benchmark::DoNotOptimize(packet.data());
-    i = (i + 1) % grids.size();
+    auto bytes = send(i);
+    benchmark::DoNotOptimize(bytes.data());
+    i = (i + 1) % intel().grids.size();
   }
-  reportTotals(state, intel().increment_bytes);
+  reportTotals(state, log_bytes);
+}
+
+void GridLink_increment(benchmark::State& state) {
+  const std::vector<GridImage>& grids = intel().grids;
+  everyPublication(state, intel().increment_bytes, [&](std::size_t i) {
+    return mlm::link::encodeGrid(i == 0 ? nullptr : &grids[i - 1], grids[i]);
+  });
 }
 
 void GridLink_whole(benchmark::State& state) {
-  if (skipWithoutData(state)) return;
   const std::vector<GridImage>& grids = intel().grids;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const std::vector<std::uint8_t> packet = mlm::link::encodeGrid(nullptr, grids[i]);
-    benchmark::DoNotOptimize(packet.data());
-    i = (i + 1) % grids.size();
-  }
-  reportTotals(state, intel().whole_bytes);
+  everyPublication(state, intel().whole_bytes,
+                   [&](std::size_t i) { return mlm::link::encodeGrid(nullptr, grids[i]); });
 }
 
 // The whole grid as the plain level_grid topic carries it: nothing is encoded, so its time is
 // only the copy of the cells into a message.
 void GridLink_occupancy_grid_msg(benchmark::State& state) {
-  if (skipWithoutData(state)) return;
   const std::vector<GridImage>& grids = intel().grids;
-  std::size_t i = 0;
-  for (auto _ : state) {
-    std::vector<std::int8_t> data = grids[i].cells;
-    benchmark::DoNotOptimize(data.data());
-    i = (i + 1) % grids.size();
-  }
-  reportTotals(state, intel().msg_bytes);
+  everyPublication(state, intel().msg_bytes, [&](std::size_t i) { return grids[i].cells; });
 }
 
 void GridLink_increment_decode(benchmark::State& state) {

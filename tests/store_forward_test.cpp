@@ -164,6 +164,19 @@ TEST(OutboundQueue, SkipsAndNamesAFileItCannotReadBack) {
   fs::remove_all(dir);
 }
 
+TEST(OutboundQueue, AFolderThatCannotBeWrittenKeepsPacketsInMemory) {
+  const fs::path dir = freshDir("readonly");
+  OutboundQueue queue(OutboundQueue::Options{dir.string(), 1u << 20, 2.0, 30.0});
+  queue.push(PacketKind::kStandalone, "pose", 0, 0, bytesOf("on disk"));
+  fs::remove_all(dir);  // the disk goes away under the robot
+  std::ofstream(dir.string()) << "a file where the folder was";
+  EXPECT_EQ(queue.push(PacketKind::kStandalone, "pose", 0, 1, bytesOf("in memory")), 2u);
+  EXPECT_EQ(queue.stats().not_persisted, 1u);
+  EXPECT_TRUE(has(queue.lastPersistError(), "cannot write the link queue file"));
+  EXPECT_EQ(queue.due(0).size(), 2u);  // both still go out
+  fs::remove(dir);
+}
+
 TEST(OutboundQueue, AFolderItCannotMakeIsAnError) {
   const fs::path file = freshDir("file");
   std::ofstream(file.string()) << "not a folder";

@@ -196,10 +196,17 @@ std::uint64_t OutboundQueue::push(PacketKind kind, const std::string& stream,
   packet.stamp_s = stamp_s;
   packet.payload = std::move(payload);
   if (!options_.directory.empty()) {
-    writeAtomically(fileOf(packet.seq), serializePacket(packet));
-    // The seq counter on disk need only be ahead once the files that prove it are gone
-    // (acknowledge writes it), but the first packet of a fresh folder writes it too.
-    if (packet.seq == 1) persistNextSeq();
+    // A disk that fails (full, gone) must not stop a robot mapping: the packet stays queued in
+    // memory, and the failure is counted and kept for the node to report.
+    try {
+      writeAtomically(fileOf(packet.seq), serializePacket(packet));
+      // The seq counter on disk need only be ahead once the files that prove it are gone
+      // (acknowledge writes it), but the first packet of a fresh folder writes it too.
+      if (packet.seq == 1) persistNextSeq();
+    } catch (const InputError& e) {
+      ++stats_.not_persisted;
+      last_persist_error_ = e.what();
+    }
   }
   if (kind == PacketKind::kSnapshot) {
     for (auto it = waiting_.begin(); it != waiting_.end();) {
@@ -260,7 +267,14 @@ void OutboundQueue::acknowledge(const Ack& ack) {
     if (it != waiting_.end()) erase(it);
   }
   stats_.acknowledged += before - waiting_.size();
-  if (before != waiting_.size()) persistNextSeq();
+  if (before != waiting_.size()) {
+    try {
+      persistNextSeq();
+    } catch (const InputError& e) {
+      ++stats_.not_persisted;
+      last_persist_error_ = e.what();
+    }
+  }
 }
 
 std::size_t OutboundQueue::bytesWaiting(const std::string& stream) const {

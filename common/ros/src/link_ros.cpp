@@ -127,6 +127,15 @@ void LinkSender::queuePose(const geometry_msgs::PoseStamped& msg) {
   queue_.push(link::PacketKind::kStandalone, kPoseStream, 0, msg.header.stamp.toSec(), serialize(msg));
 }
 
+void LinkSender::warnIfNotPersisted() {
+  if (queue_.stats().not_persisted == reported_not_persisted_) return;
+  reported_not_persisted_ = queue_.stats().not_persisted;
+  ROS_ERROR_THROTTLE(10.0, "%s: link queue: %llu writes to %s failed so far, those packets are kept "
+                     "in memory only (a restart would lose them): %s", robot_.c_str(),
+                     static_cast<unsigned long long>(reported_not_persisted_), config_.queue_dir.c_str(),
+                     queue_.lastPersistError().c_str());
+}
+
 void LinkSender::takeAcks(double clock_s) {
   const std::uint64_t before = queue_.stats().acknowledged;
   for (const multilevel_mapping::LinkAck& ack : acks_) {
@@ -166,6 +175,7 @@ void LinkSender::sendFrame(const ros::Time& frame_stamp) {
 
 void LinkSender::publish(const ros::Time& stamp, double clock_s) {
   takeAcks(clock_s);
+  warnIfNotPersisted();
   multilevel_mapping::LinkUplink msg;
   msg.header.stamp = stamp;
   msg.robot_id = robot_;

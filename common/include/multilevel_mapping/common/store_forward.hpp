@@ -71,6 +71,7 @@ class OutboundQueue {
     std::uint64_t superseded = 0;     ///< packets dropped unsent or unacknowledged by a snapshot
     std::uint64_t dropped_full = 0;   ///< kStandalone packets dropped for the byte bound
     std::uint64_t acknowledged = 0;
+    std::uint64_t not_persisted = 0;  ///< writes to the folder that failed (kept in memory)
   };
 
   /// Throws InputError naming the folder when it cannot be made or written. Files in it that
@@ -79,7 +80,8 @@ class OutboundQueue {
   explicit OutboundQueue(Options options);
 
   /// Queues a packet (its seq is assigned here and returned) and writes it to disk before
-  /// returning, so a crash after push loses nothing.
+  /// returning, so a crash after push loses nothing. A write that fails keeps the packet in
+  /// memory only: counted in stats().not_persisted, the message in lastPersistError().
   std::uint64_t push(PacketKind kind, const std::string& stream, std::uint64_t base_seq,
                      double stamp_s, std::vector<std::uint8_t> payload);
   /// The packets to put on the link at `now_s`: those never sent, and those whose resend
@@ -97,6 +99,7 @@ class OutboundQueue {
   std::size_t bytesWaiting(const std::string& stream) const;
   const Stats& stats() const { return stats_; }
   const std::vector<std::string>& loadProblems() const { return load_problems_; }
+  const std::string& lastPersistError() const { return last_persist_error_; }
   /// The next seq push will hand out.
   std::uint64_t nextSeq() const { return next_seq_; }
 
@@ -118,6 +121,7 @@ class OutboundQueue {
   std::uint64_t next_seq_ = 1;
   Stats stats_;
   std::vector<std::string> load_problems_;
+  std::string last_persist_error_;
 };
 
 /// The base station's side, one per robot: discards duplicates, orders each stream, acks.

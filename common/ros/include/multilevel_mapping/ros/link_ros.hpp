@@ -55,6 +55,7 @@ class LinkSender {
   void takeAcks(double clock_s);
   void publish(const ros::Time& stamp, double clock_s);
   void onIdleTimer();
+  void warnIfNotPersisted();
 
   ros::NodeHandle nh_;
   std::string robot_;
@@ -77,6 +78,7 @@ class LinkSender {
   };
   std::map<LevelId, LevelState> levels_;
   std::uint64_t raw_sensor_bytes_ = 0;
+  std::uint64_t reported_not_persisted_ = 0;
 };
 
 /// What the base station knows of one robot's link.
