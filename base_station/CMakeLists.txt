@@ -15,7 +15,7 @@ target_include_directories(mlm_base_station_core PUBLIC ${CMAKE_CURRENT_SOURCE_D
 # OpenCV only for the PNG figures, inside figures.cpp.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 target_include_directories(mlm_base_station_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(mlm_base_station_core PUBLIC mlm_common mlm_mcl mlm_follower_core
+target_link_libraries(mlm_base_station_core PUBLIC mlm_common mlm_link mlm_mcl mlm_follower_core
                       mlm_correlative_matcher mlm_map_alignment
                       PRIVATE ${OpenCV_LIBS})
 mlm_target_options(mlm_base_station_core)

@@ -120,14 +120,16 @@ TEST(BaseStation, LatePosesTakeTheirPlaceAndTheLinkIsReported) {
   for (int i : {0, 1, 2, 5, 6, 3, 7, 4, 8, 9}) {
     station.addEstimate("follower", 0.1 * i, makePose3(Vector3(0.1 * i, 0.0, 0.0), 0, 0, 0));
   }
-  BaseStation::LinkFigures link;
+  link::LinkFigures link;
   link.robot_bytes_sent = 5000;
   link.bytes_received = 4000;
   link.packets_resent = 12;
   link.duplicates = 3;
   link.raw_sensor_bytes = 50000;
-  link.duration_s = 10.0;
+  link.first_stamp_s = 2.0;
+  link.last_stamp_s = 12.0;
   station.setLinkFigures("follower", link);
+  station.addBytesReceived("follower", 100);  // its timings, straight
   const fs::path dir = freshDir("link");
   RunInfo info;
   station.exportRun(dir.string(), info);
@@ -144,6 +146,7 @@ TEST(BaseStation, LatePosesTakeTheirPlaceAndTheLinkIsReported) {
   EXPECT_EQ(figures["raw_scan_bytes"].as<int>(), 50000);
   EXPECT_DOUBLE_EQ(figures["bytes_sent_per_s"].as<double>(), 500.0);
   EXPECT_DOUBLE_EQ(figures["sent_over_raw"].as<double>(), 0.1);
+  EXPECT_EQ(report["bytes_sent"]["follower"].as<int>(), 4100);  // the link's and the rest
 }
 
 TEST(BaseStation, ALevelTooLargeToMergeKeepsItsPreviousMerge) {

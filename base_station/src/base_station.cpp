@@ -93,7 +93,7 @@ void BaseStation::addBytesReceived(const std::string& robot, std::uint64_t bytes
   robots_[robot].bytes_received += bytes;
 }
 
-void BaseStation::setLinkFigures(const std::string& robot, const LinkFigures& figures) {
+void BaseStation::setLinkFigures(const std::string& robot, const link::LinkFigures& figures) {
   robots_[robot].link = figures;
 }
 
@@ -346,7 +346,9 @@ std::string BaseStation::reportJson(const RunInfo& info) {
 
   json.beginObject("bytes_sent");
   for (const auto& [name, robot] : robots_) {
-    json.integer(name, static_cast<long long>(robot.bytes_received));
+    // Over the link or not: every byte that came from the robot.
+    const std::uint64_t linked = robot.link ? robot.link->bytes_received : 0;
+    json.integer(name, static_cast<long long>(robot.bytes_received + linked));
   }
   json.endObject();
 
@@ -357,7 +359,8 @@ std::string BaseStation::reportJson(const RunInfo& info) {
     json.beginObject("link");
     for (const auto& [name, robot] : robots_) {
       if (!robot.link) continue;
-      const LinkFigures& link = *robot.link;
+      const link::LinkFigures& link = *robot.link;
+      const double duration_s = link.durationS();
       json.beginObject(name);
       json.integer("bytes_sent", static_cast<long long>(link.robot_bytes_sent));
       json.integer("bytes_received", static_cast<long long>(link.bytes_received));
@@ -365,9 +368,9 @@ std::string BaseStation::reportJson(const RunInfo& info) {
       json.integer("duplicates_discarded", static_cast<long long>(link.duplicates));
       json.integer("queued_at_end", static_cast<long long>(link.queued_at_end));
       json.integer("raw_scan_bytes", static_cast<long long>(link.raw_sensor_bytes));
-      if (link.duration_s > 0.0) {
-        json.number("bytes_sent_per_s", static_cast<double>(link.robot_bytes_sent) / link.duration_s);
-        json.number("raw_scan_bytes_per_s", static_cast<double>(link.raw_sensor_bytes) / link.duration_s);
+      if (duration_s > 0.0) {
+        json.number("bytes_sent_per_s", static_cast<double>(link.robot_bytes_sent) / duration_s);
+        json.number("raw_scan_bytes_per_s", static_cast<double>(link.raw_sensor_bytes) / duration_s);
       }
       if (link.raw_sensor_bytes > 0) {
         json.number("sent_over_raw", static_cast<double>(link.robot_bytes_sent) /

@@ -250,18 +250,7 @@ class BaseStationNode {
   // A linked robot's uplink of the frame at `stamp` was delivered (its packets applied): for
   // lockstep it stands for the frame's pose.
   void onUplink(const std::string& robot, const ros::Time& stamp) {
-    const link_ros::LinkReceiverStats& link = link_receivers_.at(robot)->stats();
-    station_->addBytesReceived(robot, link.bytes_received - link_bytes_counted_[robot]);
-    link_bytes_counted_[robot] = link.bytes_received;
-    BaseStation::LinkFigures figures;
-    figures.robot_bytes_sent = link.robot_bytes_sent;
-    figures.bytes_received = link.bytes_received;
-    figures.packets_resent = link.robot_packets_resent;
-    figures.duplicates = link.duplicates;
-    figures.raw_sensor_bytes = link.robot_raw_sensor_bytes;
-    figures.queued_at_end = link.robot_queued;
-    figures.duration_s = link.last_stamp_s - link.first_stamp_s;
-    station_->setLinkFigures(robot, figures);
+    station_->setLinkFigures(robot, link_receivers_.at(robot)->figures());
     RobotState& state = robot_state_[robot];
     state.last_pose_stamp = std::max(state.last_pose_stamp, stamp);
     state.has_pose = true;
@@ -453,7 +442,7 @@ class BaseStationNode {
     for (const auto& [robot, state] : robot_state_) {
       const auto link = link_receivers_.find(robot);
       // A linked robot is complete once it said its queue is empty: all it sent is here.
-      const bool link_waiting = link != link_receivers_.end() && link->second->stats().robot_queued > 0;
+      const bool link_waiting = link != link_receivers_.end() && link->second->figures().queued_at_end > 0;
       if (state.last_grid_stamp < last_sim_stamp_ || state.last_pose_stamp < last_sim_stamp_ ||
           link_waiting) {
         waiting.push_back(robot);
@@ -542,7 +531,6 @@ class BaseStationNode {
   tf2_ros::TransformListener tf_listener_{tf_buffer_};
   std::map<std::string, std::unique_ptr<RobotLocalizationRos>> localizers_;
   std::map<std::string, std::unique_ptr<link_ros::LinkReceiver>> link_receivers_;
-  std::map<std::string, std::uint64_t> link_bytes_counted_;  // of link bytes_received, in bytes_sent
 };
 
 }  // namespace mlm::base_station

@@ -210,13 +210,13 @@ LinkReceiver::LinkReceiver(ros::NodeHandle nh, std::string robot, const std::str
 }
 
 void LinkReceiver::onUplink(const multilevel_mapping::LinkUplink& msg) {
-  stats_.bytes_received += ros::serialization::serializationLength(msg);
-  stats_.robot_bytes_sent = std::max(stats_.robot_bytes_sent, msg.bytes_sent);
-  stats_.robot_packets_resent = std::max(stats_.robot_packets_resent, msg.packets_resent);
-  stats_.robot_raw_sensor_bytes = std::max(stats_.robot_raw_sensor_bytes, msg.raw_sensor_bytes);
-  stats_.robot_queued = msg.queued;
-  if (stats_.first_stamp_s < 0) stats_.first_stamp_s = msg.header.stamp.toSec();
-  stats_.last_stamp_s = std::max(stats_.last_stamp_s, msg.header.stamp.toSec());
+  figures_.bytes_received += ros::serialization::serializationLength(msg);
+  figures_.robot_bytes_sent = std::max(figures_.robot_bytes_sent, msg.bytes_sent);
+  figures_.packets_resent = std::max(figures_.packets_resent, msg.packets_resent);
+  figures_.raw_sensor_bytes = std::max(figures_.raw_sensor_bytes, msg.raw_sensor_bytes);
+  figures_.queued_at_end = msg.queued;
+  if (figures_.first_stamp_s < 0) figures_.first_stamp_s = msg.header.stamp.toSec();
+  figures_.last_stamp_s = std::max(figures_.last_stamp_s, msg.header.stamp.toSec());
   for (const multilevel_mapping::LinkPacket& in : msg.packets) {
     link::Packet packet;
     packet.seq = in.seq;
@@ -233,8 +233,7 @@ void LinkReceiver::onUplink(const multilevel_mapping::LinkUplink& msg) {
     }
     for (const link::Packet& ready : streams_.receive(std::move(packet))) apply(ready);
   }
-  stats_.duplicates = streams_.stats().duplicates;
-  stats_.applied = streams_.stats().applied;
+  figures_.duplicates = streams_.stats().duplicates;
   multilevel_mapping::LinkAck ack;
   ack.header.stamp = msg.header.stamp;
   ack.header.frame_id = ros::this_node::getName();

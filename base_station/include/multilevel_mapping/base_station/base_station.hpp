@@ -8,6 +8,7 @@
 #include "multilevel_mapping/base_station/robot_alignment.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
+#include "multilevel_mapping/common/store_forward.hpp"
 #include "multilevel_mapping/common/trajectory.hpp"
 
 #include <cstdint>
@@ -80,16 +81,7 @@ class BaseStation {
   void addTimings(const std::string& module, const std::vector<double>& samples_ms);
   void addBytesReceived(const std::string& robot, std::uint64_t bytes);
   /// What one robot's store-and-forward link carried (report.json's `link.<robot>`).
-  struct LinkFigures {
-    std::uint64_t robot_bytes_sent = 0;      ///< by the robot, resends included
-    std::uint64_t bytes_received = 0;        ///< uplinks delivered here
-    std::uint64_t packets_resent = 0;
-    std::uint64_t duplicates = 0;            ///< received twice and discarded
-    std::uint64_t raw_sensor_bytes = 0;      ///< every raw scan the robot consumed
-    std::uint32_t queued_at_end = 0;         ///< packets the robot still held, last heard
-    double duration_s = 0.0;                 ///< sim time between the first and last uplink
-  };
-  void setLinkFigures(const std::string& robot, const LinkFigures& figures);
+  void setLinkFigures(const std::string& robot, const link::LinkFigures& figures);
 
   /// The merged map per global level: robots with a known or an aligned start pose; the others
   /// are left out. Runs no alignment. A level too large to merge (max_merged_cells) keeps its
@@ -133,7 +125,7 @@ class BaseStation {
     Trajectory localization_in_map;
     std::vector<double> global_localizations_s;
     std::uint64_t bytes_received = 0;
-    std::optional<LinkFigures> link;
+    std::optional<link::LinkFigures> link;
   };
   Trajectory estimateInMap(const Robot& robot) const;
   /// Global level of a robot's level, registering it when new; nullopt without a start pose.

@@ -124,6 +124,19 @@ class OutboundQueue {
   std::string last_persist_error_;
 };
 
+/// What the base station knows of one robot's link (report.json's `link.<robot>`).
+struct LinkFigures {
+  std::uint64_t robot_bytes_sent = 0;   ///< by the robot, resends included, as it last said
+  std::uint64_t bytes_received = 0;     ///< wire bytes of the uplinks delivered
+  std::uint64_t packets_resent = 0;     ///< as the robot last said
+  std::uint64_t duplicates = 0;         ///< received twice and discarded
+  std::uint64_t raw_sensor_bytes = 0;   ///< every raw scan the robot consumed, as it last said
+  std::uint32_t queued_at_end = 0;      ///< packets the robot still held, as it last said
+  double first_stamp_s = -1.0;          ///< of the uplinks delivered (-1: none yet)
+  double last_stamp_s = -1.0;
+  double durationS() const { return first_stamp_s < 0.0 ? 0.0 : last_stamp_s - first_stamp_s; }
+};
+
 /// The base station's side, one per robot: discards duplicates, orders each stream, acks.
 class InboundStreams {
  public:

@@ -81,18 +81,6 @@ class LinkSender {
   std::uint64_t reported_not_persisted_ = 0;
 };
 
-/// What the base station knows of one robot's link.
-struct LinkReceiverStats {
-  std::uint64_t bytes_received = 0;   ///< wire bytes of the uplinks delivered
-  std::uint64_t robot_bytes_sent = 0;  ///< the robot's own count, as of its last uplink
-  std::uint64_t robot_packets_resent = 0;
-  std::uint64_t robot_raw_sensor_bytes = 0;
-  std::uint64_t duplicates = 0;
-  std::uint64_t applied = 0;
-  std::uint32_t robot_queued = 0;
-  double first_stamp_s = -1.0, last_stamp_s = -1.0;  ///< of the uplinks delivered
-};
-
 class LinkReceiver {
  public:
   using GridHandler = std::function<void(const multilevel_mapping::LevelGrid&)>;
@@ -103,7 +91,7 @@ class LinkReceiver {
                const std::string& ack_topic, GridHandler on_grid, PoseHandler on_pose,
                std::function<void(const ros::Time&)> on_uplink);
 
-  const LinkReceiverStats& stats() const { return stats_; }
+  const link::LinkFigures& figures() const { return figures_; }
   std::uint32_t numPublishers() const { return sub_.getNumPublishers(); }
 
  private:
@@ -118,7 +106,7 @@ class LinkReceiver {
   std::function<void(const ros::Time&)> on_uplink_;
   ros::Subscriber sub_;
   ros::Publisher ack_pub_;
-  LinkReceiverStats stats_;
+  link::LinkFigures figures_;
 };
 
 }  // namespace mlm::link_ros
