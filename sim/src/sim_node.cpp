@@ -109,7 +109,7 @@ class SimNode {
         if (due > ros::WallTime::now()) (due - ros::WallTime::now()).sleep();
       }
       ros::spinOnce();
-      routeLinks(t);
+      routeLinks(t, true);
       if ((ros::WallTime::now() - last_progress).toSec() >= config_.progress_period_s) {
         last_progress = ros::WallTime::now();
         printProgress(t, (last_progress - start).toSec());
@@ -131,7 +131,7 @@ class SimNode {
     const ros::WallTime until = ros::WallTime::now() + ros::WallDuration(config_.linger_after_done_s);
     while (ros::ok() && ros::WallTime::now() < until) {
       ros::spinOnce();
-      routeLinks(t);
+      routeLinks(t, false);
       deliverLinks(t, true);
       ros::WallDuration(0.05).sleep();
     }
@@ -434,8 +434,9 @@ class SimNode {
   }
 
   // Puts what was received at `t` on the link: each packet, each set of counters and each
-  // acknowledgement is lost or delayed on its own.
-  void routeLinks(double t) {
+  // acknowledgement is lost or delayed on its own. `step`: t is a new frame (the up and down
+  // times count it); after the run, routing goes on at the last frame's t.
+  void routeLinks(double t, bool step) {
     for (auto& [name, link] : links_) {
       LinkQuality quality;
       quality.delivery_probability = 1.0;
@@ -467,6 +468,7 @@ class SimNode {
       }
       link.uplinks.clear();
       link.acks.clear();
+      if (!step) continue;
       if (quality.up() != link.was_up) {
         ROS_INFO("[sim] link of %s %s at %.1f s (%.1f m, %d walls, %d floors, margin %.1f dB%s)",
                  name.c_str(), quality.up() ? "back" : "lost", t, quality.distance_m, quality.walls,
