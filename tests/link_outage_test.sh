@@ -4,7 +4,7 @@
 # (2 % loss and more in the far rooms, 20-170 ms, reordering) and (3) over that link with the
 # follower out of range from 100 s to 160 s of sim time, twice. The base station's merged maps
 # must be the same bit for bit, with every pose; run (3) must show the outage and the resends,
-# and its repeat the same link figures (lockstep: the link's draws and resends repeat).
+# and its repeat the same relay count and ATE (lockstep: the link's draws and resends repeat).
 #   tests/link_outage_test.sh <build folder>
 set -euo pipefail
 export MLM_BUILD_DIR="$1"
@@ -69,10 +69,14 @@ check(re.search(r"link of follower back at 160\.0 s", log) is not None, "outage:
 check(runs["outage"]["link"]["follower"]["packets_resent"] > runs["lossy"]["link"]["follower"]["packets_resent"],
       "outage: more resends than without it")
 check(len(os.listdir(f"{work}/queues/follower")) <= 1, "outage: the on-disk queue is empty but for its seq file")
-# bytes_received also counts the deliveries after the run, which go by wall time.
-keys = ("bytes_sent", "packets_resent", "duplicates_discarded", "raw_scan_bytes")
-check(all(runs["repeat"]["link"]["follower"][k] == runs["outage"]["link"]["follower"][k] for k in keys),
-      "repeat: the same " + ", ".join(keys))
+# Up to the run's end the link repeats exactly: the relay's count at the end, every packet and
+# acknowledgement and its fate. (The robot's totals may differ by a resend: after the run the
+# last acknowledgements go by wall time.)
+def relay_count(run):
+    found = re.findall(r"\[sim\] link of follower: [^\x1b\n]*", open(f"{work}/{run}.log").read())
+    return found[-1] if found else None
+check(relay_count("outage") is not None and relay_count("outage") == relay_count("repeat"),
+      f"repeat: the relay's count is the same: {relay_count('repeat')}")
 check(runs["repeat"]["robots"]["follower"]["ate_rmse_m"] == runs["outage"]["robots"]["follower"]["ate_rmse_m"],
       "repeat: the same ATE")
 print("1 passed, 0 failed" if ok else "0 passed, 1 failed")
