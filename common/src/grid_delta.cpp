@@ -1,6 +1,6 @@
 #include "multilevel_mapping/common/grid_delta.hpp"
 
-#include "byte_io.hpp"
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 
 #include <zlib.h>

@@ -1,6 +1,6 @@
 #include "multilevel_mapping/common/store_forward.hpp"
 
-#include "byte_io.hpp"
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 
 #include <zlib.h>

@@ -1,5 +1,5 @@
-// Little-endian byte writing and bounds-checked reading for the link's packets. Private to
-// mlm_link.
+// Little-endian byte writing and bounds-checked reading: the link's packets and the base
+// station's checkpoints. Header-only.
 #pragma once
 
 #include "multilevel_mapping/common/errors.hpp"
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace mlm::link::bytes {
+namespace mlm::bytes {
 
 class Writer {
  public:
@@ -102,4 +102,4 @@ class Reader {
   std::string where_;
 };
 
-}  // namespace mlm::link::bytes
+}  // namespace mlm::bytes
