@@ -17,14 +17,17 @@ mlm_add_gtest(metrics_test mlm_common)
 mlm_add_gtest(config_test mlm_common yaml-cpp)
 
 # mlm_link: what crosses the robot -> base station link: grid increments (zlib) and
-# store-and-forward (sequence numbers, acknowledgements, an on-disk queue, duplicate discarding).
+# store-and-forward (sequence numbers, acknowledgements, an on-disk queue, duplicate discarding),
+# and the checkpoint files and journals that let a node resume after a crash.
 find_package(ZLIB REQUIRED)
-add_library(mlm_link src/grid_delta.cpp src/store_forward.cpp src/link_config.cpp)
+add_library(mlm_link src/grid_delta.cpp src/store_forward.cpp src/link_config.cpp
+            src/checkpoint_file.cpp)
 target_include_directories(mlm_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_link PUBLIC mlm_common PRIVATE ZLIB::ZLIB)
 mlm_target_options(mlm_link)
 mlm_add_gtest(grid_delta_test mlm_link)
 mlm_add_gtest(store_forward_test mlm_link)
+mlm_add_gtest(checkpoint_file_test mlm_link)
 
 # mlm_ros_common: conversions between the core types and ROS messages, parameter loading.
 add_library(mlm_ros_common ros/src/ros_conversions.cpp)
