@@ -4,6 +4,7 @@ add_library(mlm_base_station_core
   src/grid_merger.cpp
   src/json_writer.cpp
   src/base_station.cpp
+  src/base_station_state.cpp
   src/run_report.cpp
   src/robot_alignment.cpp
   src/figures.cpp

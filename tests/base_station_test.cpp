@@ -10,6 +10,8 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 namespace mlm::base_station {
 namespace {
@@ -459,6 +461,113 @@ TEST(BaseStationAlignment, LoadsTheAlignmentSectionAndRejectsItsUnknownKeys) {
     BaseStationConfig ignored;
     EXPECT_THROW(loadBaseStationConfig(bad_reader, ignored), InputError) << bad;
   }
+}
+
+}  // namespace
+}  // namespace mlm::base_station
+
+namespace mlm::base_station {
+namespace {
+
+std::string fileText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::vector<std::uint8_t> stateOf(const BaseStation& station) {
+  bytes::Writer out;
+  station.saveState(out);
+  return out.data();
+}
+
+// A station with a bit of everything: a known start, an aligned robot, one left out, a link,
+// trajectories, a global localization and timings.
+BaseStation gatheredStation() {
+  BaseStation station{BaseStationConfig{}};
+  station.setRobotPose("a", kTruthA);
+  station.updateGrid("a", 0, gridA());
+  station.updateGrid("a", 1, markedGrid(1, 2.5));
+  station.updateGrid("b", 0, gridB());
+  station.updateGrid("c", 0, unrelatedGrid());
+  station.alignUnknownRobots(0.0);
+  for (int i = 0; i < 20; ++i) {
+    const double t = 0.1 * i;
+    station.addEstimate("a", t, makePose3(Vector3(t, 0.0, 0.0), 0, 0, 0.01 * i));
+    station.addGroundTruth("a", t, kTruthA * makePose3(Vector3(t, 0.02, 0.0), 0, 0, 0.01 * i));
+    station.addLocalization("a", t, kTruthA * makePose3(Vector3(t + 0.03, 0.0, 0.0), 0, 0, 0));
+    station.addEstimate("b", t, makePose3(Vector3(0.0, t, 0.0), 0, 0, 0));
+  }
+  station.addGlobalLocalization("a", 0.5);
+  station.addTimings("follower_scan", {1.0, 2.0, 4.0});
+  station.addBytesReceived("a", 777);
+  link::LinkFigures link;
+  link.robot_bytes_sent = 5000;
+  link.bytes_received = 4000;
+  link.first_stamp_s = 0.0;
+  link.last_stamp_s = 1.9;
+  station.setLinkFigures("b", link);
+  return station;
+}
+
+// A restored station exports what the original would, byte for byte: maps, trajectories and
+// the report (merge status, link, timings included).
+TEST(BaseStationState, ARestoredStationExportsTheSameRun) {
+  BaseStation original = gatheredStation();
+  ASSERT_TRUE(original.robotPose("b").has_value());
+  const std::vector<std::uint8_t> state = stateOf(original);
+  BaseStation restored{BaseStationConfig{}};
+  bytes::Reader in(state, "state");
+  restored.loadState(in);
+  EXPECT_TRUE(in.atEnd());
+  EXPECT_EQ(stateOf(restored), state);
+
+  RunInfo info;
+  info.world = "unit";
+  info.wall_time_s = 3.0;
+  const fs::path a = freshDir("state_original");
+  const fs::path b = freshDir("state_restored");
+  original.exportRun(a.string(), info);
+  restored.exportRun(b.string(), info);
+  for (const char* file : {"report.json", "map_level_0.pgm", "map_level_0.yaml", "map_level_1.pgm",
+                           "trajectories/a_estimate.tum", "trajectories/a_localization.tum",
+                           "trajectories/b_estimate.tum", "trajectories/a_ground_truth.tum"}) {
+    ASSERT_TRUE(fs::exists(a / file)) << file;
+    EXPECT_EQ(fileText(a / file), fileText(b / file)) << file;
+  }
+  // It goes on as the original would: new grids and poses land the same way.
+  restored.addEstimate("a", 5.0, Pose3::Identity());
+  original.addEstimate("a", 5.0, Pose3::Identity());
+  EXPECT_EQ(stateOf(restored), stateOf(original));
+}
+
+TEST(BaseStationState, ACutOrForeignStateIsAnInputErrorAndChangesNothing) {
+  const std::vector<std::uint8_t> state = stateOf(gatheredStation());
+  BaseStation station{BaseStationConfig{}};
+  station.setRobotPose("z", Pose3::Identity());
+  station.updateGrid("z", 0, markedGrid(0, 0.0));
+  const std::vector<std::uint8_t> before = stateOf(station);
+  for (std::size_t size = 0; size < state.size(); size += 1 + state.size() / 300) {
+    const std::vector<std::uint8_t> cut(state.begin(), state.begin() + static_cast<std::ptrdiff_t>(size));
+    bytes::Reader in(cut, "checkpoint.ckpt");
+    EXPECT_THROW(station.loadState(in), InputError) << size;
+  }
+  EXPECT_EQ(stateOf(station), before);
+  std::vector<std::uint8_t> foreign = state;
+  foreign[0] = 'X';
+  bytes::Reader in(foreign, "checkpoint.ckpt");
+  try {
+    station.loadState(in);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("checkpoint.ckpt: byte 0: not a base station state"),
+              std::string::npos) << e.what();
+  }
+  // A robot count that cannot fit is refused before anything is allocated.
+  std::vector<std::uint8_t> huge = stateOf(BaseStation{BaseStationConfig{}});
+  for (std::size_t i = huge.size() - 8; i < huge.size(); ++i) huge[i] = 0xff;
+  bytes::Reader in_huge(huge, "checkpoint.ckpt");
+  EXPECT_THROW(station.loadState(in_huge), InputError);
+  EXPECT_EQ(stateOf(station), before);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include "multilevel_mapping/base_station/level_registry.hpp"
 #include "multilevel_mapping/base_station/map_alignment.hpp"
 #include "multilevel_mapping/base_station/robot_alignment.hpp"
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
 #include "multilevel_mapping/common/store_forward.hpp"
@@ -112,6 +113,14 @@ class BaseStation {
   void exportRun(const std::string& output_dir, const RunInfo& info);
 
   std::vector<std::string> robots() const;
+
+  /// Writes everything gathered (levels, every robot's start pose, grids, alignment,
+  /// trajectories, byte counts and link figures, the timings) for a checkpoint; not the config.
+  void saveState(bytes::Writer& out) const;
+  /// Replaces what was gathered with a state saveState wrote, bit for bit, for a station made
+  /// with the same config. Throws InputError ("<where>: byte N: <problem>") on a truncated,
+  /// corrupt or other-format state, and then changes nothing.
+  void loadState(bytes::Reader& in);
 
  private:
   struct Robot {

@@ -78,6 +78,7 @@ class Reader {
   }
   bool atEnd() const { return offset_ == size_; }
   std::size_t offset() const { return offset_; }
+  std::size_t left() const { return size_ - offset_; }
   [[noreturn]] void fail(const std::string& problem) const {
     throw InputError(where_ + ": byte " + std::to_string(offset_) + ": " + problem);
   }

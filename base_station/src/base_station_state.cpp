@@ -1,0 +1,272 @@
+// BaseStation::saveState / loadState: everything the base station gathered, for its checkpoint.
+// Layout (little-endian, mlm::bytes): "MLBS", u32 format, the level heights, the timings, then
+// per robot its start pose, grids, alignment, trajectories, global localizations and link
+// figures. Doubles and floats are copied bit for bit, so a restored station exports the same
+// maps and figures.
+#include "multilevel_mapping/base_station/base_station.hpp"
+
+#include "multilevel_mapping/common/byte_io.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace mlm::base_station {
+
+namespace {
+
+constexpr char kMagic[4] = {'M', 'L', 'B', 'S'};
+constexpr std::uint32_t kFormat = 1;
+constexpr std::size_t kMaxName = 256;
+
+// A count of items that take at least `item_bytes` each: bounded by what is left to read, so
+// a corrupt count fails here instead of allocating.
+std::size_t readCount(bytes::Reader& in, std::size_t item_bytes, const char* what) {
+  const std::uint64_t n = in.u64();
+  if (n > in.left() / std::max<std::size_t>(item_bytes, 1)) {
+    in.fail(std::to_string(n) + " " + what + " cannot fit in the bytes left");
+  }
+  return static_cast<std::size_t>(n);
+}
+
+double finite(bytes::Reader& in, const char* what) {
+  const double v = in.f64();
+  if (!std::isfinite(v)) in.fail(std::string(what) + " is not finite");
+  return v;
+}
+
+void writePose2(bytes::Writer& out, const Pose2& pose) {
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 3; ++c) out.f64(pose.matrix()(r, c));
+  }
+}
+
+Pose2 readPose2(bytes::Reader& in) {
+  Pose2 pose = Pose2::Identity();
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 3; ++c) pose.matrix()(r, c) = finite(in, "a pose");
+  }
+  return pose;
+}
+
+void writePose3(bytes::Writer& out, const Pose3& pose) {
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) out.f64(pose.matrix()(r, c));
+  }
+}
+
+Pose3 readPose3(bytes::Reader& in) {
+  Pose3 pose = Pose3::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) pose.matrix()(r, c) = finite(in, "a pose");
+  }
+  return pose;
+}
+
+void writeTrajectory(bytes::Writer& out, const Trajectory& trajectory) {
+  out.u64(trajectory.size());
+  for (const StampedPose& p : trajectory) {
+    out.f64(p.stamp_s);
+    writePose3(out, p.pose);
+  }
+}
+
+Trajectory readTrajectory(bytes::Reader& in) {
+  const std::size_t n = readCount(in, 13 * 8, "poses");
+  Trajectory trajectory(n);
+  for (StampedPose& p : trajectory) {
+    p.stamp_s = finite(in, "a stamp");
+    p.pose = readPose3(in);
+  }
+  return trajectory;
+}
+
+void writeDoubles(bytes::Writer& out, const std::vector<double>& values) {
+  out.u64(values.size());
+  for (const double v : values) out.f64(v);
+}
+
+std::vector<double> readDoubles(bytes::Reader& in) {
+  std::vector<double> values(readCount(in, 8, "values"));
+  for (double& v : values) v = in.f64();
+  return values;
+}
+
+void writeGrid(bytes::Writer& out, const OccupancyGrid& grid) {
+  out.f64(grid.resolution());
+  out.i32(grid.width());
+  out.i32(grid.height());
+  writePose2(out, grid.origin());
+  out.i32(grid.level());
+  out.f64(grid.levelHeight());
+  out.raw(grid.cells().data(), grid.cells().size() * sizeof(float));
+}
+
+OccupancyGrid readGrid(bytes::Reader& in) {
+  const double resolution = in.f64();
+  if (!(resolution > 0.0) || !std::isfinite(resolution)) in.fail("a grid resolution is not positive");
+  const std::int32_t width = in.i32();
+  const std::int32_t height = in.i32();
+  if (width < 0 || height < 0) in.fail("a grid size is negative");
+  const Pose2 origin = readPose2(in);
+  const LevelId level = in.i32();
+  const double level_height = finite(in, "a level height");
+  const std::uint64_t cells = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
+  if (cells > in.left() / sizeof(float)) in.fail("a grid's cells are cut short");
+  OccupancyGrid grid(resolution, width, height, origin, level, level_height);
+  const std::uint8_t* raw = in.raw(cells * sizeof(float));
+  std::memcpy(grid.cells().data(), raw, cells * sizeof(float));
+  return grid;
+}
+
+void writeAlignment(bytes::Writer& out, const RobotAlignment& a) {
+  out.f64(a.last_try_s);
+  out.u64(a.grid_version);
+  out.u8(a.known_start);
+  out.i32(a.best.level);
+  out.f64(a.best.height_m);
+  const MapAlignment& m = a.best.alignment;
+  out.u8(m.merged);
+  writePose2(out, m.T_a_b);
+  out.f64(m.acceptance_index);
+  out.f64(m.wall_agreement);
+  out.i32(m.hypotheses);
+  out.u64(m.overlap_cells);
+  out.f64(m.wall_share);
+  out.str(m.reason);
+  out.u8(a.error.has_value());
+  if (a.error) {
+    out.f64(a.error->rotation_deg);
+    out.f64(a.error->translation_cells);
+  }
+}
+
+RobotAlignment readAlignment(bytes::Reader& in) {
+  RobotAlignment a;
+  a.last_try_s = in.f64();
+  a.grid_version = in.u64();
+  a.known_start = in.u8() != 0;
+  a.best.level = in.i32();
+  a.best.height_m = in.f64();
+  MapAlignment& m = a.best.alignment;
+  m.merged = in.u8() != 0;
+  m.T_a_b = readPose2(in);
+  m.acceptance_index = in.f64();
+  m.wall_agreement = in.f64();
+  m.hypotheses = in.i32();
+  m.overlap_cells = static_cast<std::size_t>(in.u64());
+  m.wall_share = in.f64();
+  m.reason = in.str(64 * 1024);
+  if (in.u8() != 0) a.error = StartPoseError{in.f64(), in.f64()};
+  return a;
+}
+
+void writeLinkFigures(bytes::Writer& out, const link::LinkFigures& f) {
+  out.u64(f.robot_bytes_sent);
+  out.u64(f.bytes_received);
+  out.u64(f.packets_resent);
+  out.u64(f.duplicates);
+  out.u64(f.raw_sensor_bytes);
+  out.u32(f.queued_at_end);
+  out.f64(f.first_stamp_s);
+  out.f64(f.last_stamp_s);
+}
+
+link::LinkFigures readLinkFigures(bytes::Reader& in) {
+  link::LinkFigures f;
+  f.robot_bytes_sent = in.u64();
+  f.bytes_received = in.u64();
+  f.packets_resent = in.u64();
+  f.duplicates = in.u64();
+  f.raw_sensor_bytes = in.u64();
+  f.queued_at_end = in.u32();
+  f.first_stamp_s = in.f64();
+  f.last_stamp_s = in.f64();
+  return f;
+}
+
+}  // namespace
+
+void BaseStation::saveState(bytes::Writer& out) const {
+  out.raw(kMagic, 4);
+  out.u32(kFormat);
+  std::vector<double> heights;
+  for (std::size_t level = 0; level < levels_.size(); ++level) {
+    heights.push_back(levels_.heightOf(static_cast<LevelId>(level)));
+  }
+  writeDoubles(out, heights);
+  out.u64(timings_ms_.size());
+  for (const auto& [module, samples] : timings_ms_) {
+    out.str(module);
+    writeDoubles(out, samples);
+  }
+  out.u64(robots_.size());
+  for (const auto& [name, robot] : robots_) {
+    out.str(name);
+    out.u8(robot.T_map_robotmap.has_value());
+    if (robot.T_map_robotmap) writePose3(out, *robot.T_map_robotmap);
+    out.u8(robot.start_known);
+    out.u64(robot.grids.size());
+    for (const auto& [level, grid] : robot.grids) {
+      out.i32(level);
+      writeGrid(out, grid);
+    }
+    out.u64(robot.start_grid_version);
+    out.u8(robot.alignment.has_value());
+    if (robot.alignment) writeAlignment(out, *robot.alignment);
+    writeTrajectory(out, robot.estimate_in_robotmap);
+    writeTrajectory(out, robot.ground_truth_in_map);
+    writeTrajectory(out, robot.localization_in_map);
+    writeDoubles(out, robot.global_localizations_s);
+    out.u64(robot.bytes_received);
+    out.u8(robot.link.has_value());
+    if (robot.link) writeLinkFigures(out, *robot.link);
+  }
+}
+
+void BaseStation::loadState(bytes::Reader& in) {
+  in.expectMagic(kMagic, "base station state");
+  if (const std::uint32_t format = in.u32(); format != kFormat) {
+    in.fail("base station state format " + std::to_string(format) + ", this build reads " +
+            std::to_string(kFormat));
+  }
+  // Read into new members and swap them in at the end: a state that fails halfway changes nothing.
+  LevelRegistry levels(config_.level_tolerance_m);
+  for (const double height : readDoubles(in)) {
+    if (!std::isfinite(height)) in.fail("a level height is not finite");
+    if (levels.levelAt(height) != static_cast<LevelId>(levels.size() - 1)) {
+      in.fail("two levels closer than level_tolerance_m");
+    }
+  }
+  std::map<std::string, std::vector<double>> timings;
+  for (std::size_t i = readCount(in, 12, "timing modules"); i > 0; --i) {
+    std::string module = in.str(kMaxName);
+    timings[module] = readDoubles(in);
+  }
+  std::map<std::string, Robot> robots;
+  for (std::size_t i = readCount(in, 16, "robots"); i > 0; --i) {
+    const std::string name = in.str(kMaxName);
+    Robot& robot = robots[name];
+    if (in.u8() != 0) robot.T_map_robotmap = readPose3(in);
+    robot.start_known = in.u8() != 0;
+    for (std::size_t g = readCount(in, 80, "grids"); g > 0; --g) {
+      const LevelId level = in.i32();
+      robot.grids[level] = readGrid(in);
+    }
+    robot.start_grid_version = in.u64();
+    if (in.u8() != 0) robot.alignment = readAlignment(in);
+    robot.estimate_in_robotmap = readTrajectory(in);
+    robot.ground_truth_in_map = readTrajectory(in);
+    robot.localization_in_map = readTrajectory(in);
+    robot.global_localizations_s = readDoubles(in);
+    robot.bytes_received = in.u64();
+    if (in.u8() != 0) robot.link = readLinkFigures(in);
+  }
+  levels_ = std::move(levels);
+  timings_ms_ = std::move(timings);
+  robots_ = std::move(robots);
+  last_merged_.clear();
+  warnings_.clear();
+}
+
+}  // namespace mlm::base_station
