@@ -218,6 +218,43 @@ TEST(InboundStreams, ASnapshotReplacesMissingDeltas) {
   EXPECT_EQ(ack.also, (std::vector<std::uint64_t>{3, 5, 6}));
 }
 
+// A receiver restored from its state (a base station restarted from its checkpoint) goes on
+// exactly as the one that saved it: the same packets applied, the same acks, duplicates still
+// discarded and held deltas still held.
+TEST(InboundStreams, ARestoredReceiverGoesOnAsTheOneThatSavedIt) {
+  InboundStreams original;
+  original.receive(packetWith(1, PacketKind::kSnapshot, 0, "grid/0"));
+  original.receive(packetWith(2, PacketKind::kStandalone, 0, "pose"));
+  original.receive(packetWith(4, PacketKind::kDelta, 3, "grid/0"));  // held: 3 is missing
+  original.receive(packetWith(6, PacketKind::kStandalone, 0, "pose"));
+  mlm::bytes::Writer out;
+  original.saveState(out);
+  InboundStreams restored;
+  mlm::bytes::Reader in(out.data(), "state");
+  restored.loadState(in);
+  EXPECT_TRUE(in.atEnd());
+  EXPECT_EQ(restored.heldBack(), 1u);
+  EXPECT_EQ(restored.ack().through, original.ack().through);
+  EXPECT_EQ(restored.ack().also, original.ack().also);
+  for (const Packet& next : {packetWith(2, PacketKind::kStandalone, 0, "pose"),
+                             packetWith(3, PacketKind::kDelta, 1, "grid/0"),
+                             packetWith(5, PacketKind::kDelta, 4, "grid/0")}) {
+    EXPECT_EQ(restored.receive(next), original.receive(next)) << next.seq;
+  }
+  EXPECT_EQ(restored.stats().duplicates, 1u);
+  EXPECT_EQ(restored.appliedSeq("grid/0"), 5u);
+  EXPECT_EQ(restored.ack().through, 6u);
+
+  // Cut short or foreign: an InputError, and the receiver is left as it was.
+  const auto bytes = out.data();
+  for (std::size_t size = 0; size < bytes.size(); ++size) {
+    const std::vector<std::uint8_t> cut(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(size));
+    mlm::bytes::Reader cut_in(cut, "ckpt");
+    EXPECT_TRUE(has(inputErrorOf([&] { restored.loadState(cut_in); }), "ckpt")) << size;
+  }
+  EXPECT_EQ(restored.ack().through, 6u);
+}
+
 TEST(LinkSenderConfig, ReadsEveryKeyAndNamesABadOne) {
   mlm::ConfigReader reader = mlm::ConfigReader::fromString(
       "{enabled: true, queue_dir: /tmp/q, resend_after_s: 1.5, max_resend_after_s: 12, "

@@ -161,30 +161,6 @@ RobotAlignment readAlignment(bytes::Reader& in) {
   return a;
 }
 
-void writeLinkFigures(bytes::Writer& out, const link::LinkFigures& f) {
-  out.u64(f.robot_bytes_sent);
-  out.u64(f.bytes_received);
-  out.u64(f.packets_resent);
-  out.u64(f.duplicates);
-  out.u64(f.raw_sensor_bytes);
-  out.u32(f.queued_at_end);
-  out.f64(f.first_stamp_s);
-  out.f64(f.last_stamp_s);
-}
-
-link::LinkFigures readLinkFigures(bytes::Reader& in) {
-  link::LinkFigures f;
-  f.robot_bytes_sent = in.u64();
-  f.bytes_received = in.u64();
-  f.packets_resent = in.u64();
-  f.duplicates = in.u64();
-  f.raw_sensor_bytes = in.u64();
-  f.queued_at_end = in.u32();
-  f.first_stamp_s = in.f64();
-  f.last_stamp_s = in.f64();
-  return f;
-}
-
 }  // namespace
 
 void BaseStation::saveState(bytes::Writer& out) const {
@@ -220,7 +196,7 @@ void BaseStation::saveState(bytes::Writer& out) const {
     writeDoubles(out, robot.global_localizations_s);
     out.u64(robot.bytes_received);
     out.u8(robot.link.has_value());
-    if (robot.link) writeLinkFigures(out, *robot.link);
+    if (robot.link) link::writeLinkFigures(out, *robot.link);
   }
 }
 
@@ -260,7 +236,7 @@ void BaseStation::loadState(bytes::Reader& in) {
     robot.localization_in_map = readTrajectory(in);
     robot.global_localizations_s = readDoubles(in);
     robot.bytes_received = in.u64();
-    if (in.u8() != 0) robot.link = readLinkFigures(in);
+    if (in.u8() != 0) robot.link = link::readLinkFigures(in);
   }
   levels_ = std::move(levels);
   timings_ms_ = std::move(timings);

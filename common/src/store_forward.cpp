@@ -356,4 +356,98 @@ std::uint64_t InboundStreams::appliedSeq(const std::string& stream) const {
   return it == applied_.end() ? 0 : it->second;
 }
 
+void writeLinkFigures(bytes::Writer& out, const LinkFigures& f) {
+  out.u64(f.robot_bytes_sent);
+  out.u64(f.bytes_received);
+  out.u64(f.packets_resent);
+  out.u64(f.duplicates);
+  out.u64(f.raw_sensor_bytes);
+  out.u32(f.queued_at_end);
+  out.f64(f.first_stamp_s);
+  out.f64(f.last_stamp_s);
+}
+
+LinkFigures readLinkFigures(bytes::Reader& in) {
+  LinkFigures f;
+  f.robot_bytes_sent = in.u64();
+  f.bytes_received = in.u64();
+  f.packets_resent = in.u64();
+  f.duplicates = in.u64();
+  f.raw_sensor_bytes = in.u64();
+  f.queued_at_end = in.u32();
+  f.first_stamp_s = in.f64();
+  f.last_stamp_s = in.f64();
+  return f;
+}
+
+namespace {
+constexpr char kStreamsMagic[4] = {'M', 'L', 'I', 'S'};
+constexpr std::uint32_t kStreamsFormat = 1;
+}  // namespace
+
+void InboundStreams::saveState(bytes::Writer& out) const {
+  out.raw(kStreamsMagic, 4);
+  out.u32(kStreamsFormat);
+  out.u64(through_);
+  out.u64(above_.size());
+  for (const std::uint64_t seq : above_) out.u64(seq);
+  out.u64(applied_.size());
+  for (const auto& [stream, seq] : applied_) {
+    out.str(stream);
+    out.u64(seq);
+  }
+  std::size_t held = 0;
+  for (const auto& [stream, deltas] : held_) held += deltas.size();
+  out.u64(held);
+  for (const auto& [stream, deltas] : held_) {
+    for (const auto& [base, packet] : deltas) {
+      const std::vector<std::uint8_t> wire = serializePacket(packet);
+      out.u32(static_cast<std::uint32_t>(wire.size()));
+      out.raw(wire.data(), wire.size());
+    }
+  }
+  out.u64(stats_.received);
+  out.u64(stats_.duplicates);
+  out.u64(stats_.stale);
+  out.u64(stats_.applied);
+}
+
+void InboundStreams::loadState(bytes::Reader& in) {
+  in.expectMagic(kStreamsMagic, "link receiver state");
+  if (const std::uint32_t format = in.u32(); format != kStreamsFormat) {
+    in.fail("link receiver state format " + std::to_string(format) + ", this build reads " +
+            std::to_string(kStreamsFormat));
+  }
+  const auto count = [&in](std::size_t item_bytes, const char* what) {
+    const std::uint64_t n = in.u64();
+    if (n > in.left() / item_bytes) in.fail(std::to_string(n) + " " + what + " cannot fit");
+    return static_cast<std::size_t>(n);
+  };
+  InboundStreams state;
+  state.through_ = in.u64();
+  for (std::size_t i = count(8, "seqs"); i > 0; --i) {
+    const std::uint64_t seq = in.u64();
+    if (seq <= state.through_ + 1) in.fail("a received seq at or below the cumulative ack");
+    state.above_.insert(seq);
+  }
+  for (std::size_t i = count(12, "streams"); i > 0; --i) {
+    std::string stream = in.str(kMaxStreamName);
+    state.applied_[stream] = in.u64();
+  }
+  for (std::size_t i = count(4, "held packets"); i > 0; --i) {
+    const std::uint32_t size = in.u32();
+    const std::uint8_t* p = in.raw(size);
+    Packet packet = parsePacket(std::vector<std::uint8_t>(p, p + size), "a held packet");
+    if (packet.kind != PacketKind::kDelta) in.fail("a held packet that is not a delta");
+    const std::string stream = packet.stream;
+    const std::uint64_t base = packet.base_seq;
+    state.held_[stream].emplace(base, std::move(packet));
+  }
+  state.stats_.received = in.u64();
+  state.stats_.duplicates = in.u64();
+  state.stats_.stale = in.u64();
+  state.stats_.applied = in.u64();
+  *this = std::move(state);
+}
+
 }  // namespace mlm::link

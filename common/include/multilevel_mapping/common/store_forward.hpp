@@ -12,6 +12,8 @@
 //                  newer snapshot has been.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
+
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -136,6 +138,9 @@ struct LinkFigures {
   double last_stamp_s = -1.0;
   double durationS() const { return first_stamp_s < 0.0 ? 0.0 : last_stamp_s - first_stamp_s; }
 };
+void writeLinkFigures(bytes::Writer& out, const LinkFigures& figures);
+/// Throws InputError when `in` is cut short.
+LinkFigures readLinkFigures(bytes::Reader& in);
 
 /// The base station's side, one per robot: discards duplicates, orders each stream, acks.
 class InboundStreams {
@@ -158,6 +163,12 @@ class InboundStreams {
   /// The seq last applied in a stream (0: none).
   std::uint64_t appliedSeq(const std::string& stream) const;
   const Stats& stats() const { return stats_; }
+
+  /// Writes what was received, applied and held back, for the base station's checkpoint.
+  void saveState(bytes::Writer& out) const;
+  /// Restores what saveState wrote. Throws InputError ("<where>: byte N: <problem>") on a
+  /// truncated, corrupt or other-format state, and then changes nothing.
+  void loadState(bytes::Reader& in);
 
  private:
   void markReceived(std::uint64_t seq);
