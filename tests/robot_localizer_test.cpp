@@ -143,5 +143,136 @@ TEST(RobotLocalizerConfig, LoaderReadsAndRejects) {
   }
 }
 
+// Checkpoints: the state as bytes, compared whole between two localizers.
+std::vector<std::uint8_t> stateOf(const RobotLocalizer& localizer) {
+  bytes::Writer out;
+  localizer.saveState(out);
+  return out.data();
+}
+
+void loadInto(RobotLocalizer& localizer, const std::vector<std::uint8_t>& state) {
+  bytes::Reader in(state, "checkpoint");
+  localizer.loadState(in);
+}
+
+TEST_F(RobotLocalizerTest, RestoredLocalizerContinuesExactlyWhileLost) {
+  // The kidnapped robot of RecoversWhenItsBeliefIsWrong, saved while it tracks, while it is lost
+  // and verifies scan-matched hypotheses, and after it recovered.
+  const std::vector<Pose2> truth = route(kLoop, 0.0);
+  struct Step {
+    double stamp_s;
+    Pose2 T_odom_base;
+    Observation observation;
+  };
+  struct Snapshot {
+    RobotLocalizerUpdate update;
+    std::optional<LocalizationEstimate> estimate;
+    std::optional<Pose2> T_map_odom;
+    std::vector<Particle> particles;
+    std::vector<std::uint8_t> state;
+  };
+  constexpr std::size_t kKidnap = 20;
+  const Pose2 wrong = truth[kKidnap] * makePose2(0.0, 4.0, 2.0);
+  const Eigen::Matrix3d covariance = Eigen::Vector3d(0.01, 0.01, 0.003).asDiagonal();
+  localizer_.setInitialPose(truth[0], covariance, 0);
+  std::vector<Step> steps;
+  std::vector<Snapshot> after;  // after[k]: the original after step k
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const Pose2 T_odom_base = k == 0 ? odometry_.pose() : odometry_.next(truth[k - 1], truth[k]);
+    steps.push_back({0.1 * static_cast<double>(k), T_odom_base, scan(walls_, truth[k], rng_)});
+    if (k == kKidnap) localizer_.setInitialPose(wrong, covariance, 0);
+    const RobotLocalizerUpdate update =
+        localizer_.update(steps[k].stamp_s, T_odom_base, steps[k].observation);
+    after.push_back({update, localizer_.estimate(), localizer_.T_map_odom(),
+                     localizer_.filter().particles(), stateOf(localizer_)});
+  }
+  // The stretch is as RecoversWhenItsBeliefIsWrong found it: lost at the kidnap, hypotheses
+  // searched, and a verified one reseeding the filter.
+  const auto any = [&](std::size_t from, std::size_t to, auto what) {
+    return std::any_of(after.begin() + from, after.begin() + to, what);
+  };
+  ASSERT_TRUE(any(kKidnap, 40, [](const Snapshot& s) { return s.update.hypotheses > 0; }));
+  ASSERT_TRUE(any(kKidnap, 40, [](const Snapshot& s) { return s.update.verified_reseed; }));
+
+  // Saved after any of these steps, restored into a localizer with the map, it continues as the
+  // original did.
+  for (std::size_t saved = kKidnap - 2; saved < 40; ++saved) {
+    RobotLocalizer restored(localizerConfig(), LevelLayout{});
+    loadInto(restored, after[saved].state);
+    restored.setLevelMap(0, grid_, 0.0);  // the map may come after the state
+    ASSERT_EQ(stateOf(restored), after[saved].state);
+    for (std::size_t k = saved + 1; k <= saved + 8; ++k) {
+      SCOPED_TRACE("saved after step " + std::to_string(saved) + ", step " + std::to_string(k));
+      if (k == kKidnap) restored.setInitialPose(wrong, covariance, 0);
+      const RobotLocalizerUpdate update =
+          restored.update(steps[k].stamp_s, steps[k].T_odom_base, steps[k].observation);
+      const Snapshot& expected = after[k];
+      EXPECT_EQ(update.filter.status, expected.update.filter.status);
+      EXPECT_EQ(update.filter.injection_probability, expected.update.filter.injection_probability);
+      EXPECT_EQ(update.hypotheses, expected.update.hypotheses);
+      EXPECT_EQ(update.verified_reseed, expected.update.verified_reseed);
+      ASSERT_TRUE(restored.estimate().has_value());
+      EXPECT_TRUE(restored.estimate()->T_map_base.matrix() ==
+                  expected.estimate->T_map_base.matrix());
+      EXPECT_TRUE(restored.estimate()->covariance == expected.estimate->covariance);
+      ASSERT_EQ(restored.T_map_odom().has_value(), expected.T_map_odom.has_value());
+      if (expected.T_map_odom) {
+        EXPECT_TRUE(restored.T_map_odom()->matrix() == expected.T_map_odom->matrix());
+      }
+      const std::vector<Particle>& particles = restored.filter().particles();
+      ASSERT_EQ(particles.size(), expected.particles.size());
+      for (std::size_t i = 0; i < particles.size(); ++i) {
+        const Particle& p = particles[i];
+        const Particle& q = expected.particles[i];
+        ASSERT_TRUE(p.x_m == q.x_m && p.y_m == q.y_m && p.yaw_rad == q.yaw_rad &&
+                    p.level == q.level && p.ramp == q.ramp && p.weight == q.weight)
+            << "particle " << i;
+      }
+      ASSERT_EQ(stateOf(restored), expected.state);  // the tracks and everything else
+    }
+  }
+}
+
+TEST_F(RobotLocalizerTest, PendingGlobalLocalizationSurvivesARestore) {
+  localizer_.requestGlobalLocalization();
+  RobotLocalizer restored(localizerConfig(), LevelLayout{});
+  restored.setLevelMap(0, grid_, 0.0);
+  loadInto(restored, stateOf(localizer_));
+  EXPECT_TRUE(restored.globalLocalizationPending());
+  EXPECT_FALSE(restored.estimate().has_value());
+  const Observation observation = scan(walls_, makePose2(3.0, 2.0, 0.4), rng_);
+  const RobotLocalizerUpdate a = localizer_.update(0.0, odometry_.pose(), observation);
+  const RobotLocalizerUpdate b = restored.update(0.0, odometry_.pose(), observation);
+  EXPECT_TRUE(a.global_seeded);
+  EXPECT_TRUE(b.global_seeded);
+  EXPECT_EQ(a.hypotheses, b.hypotheses);
+  EXPECT_EQ(stateOf(restored), stateOf(localizer_));
+}
+
+TEST_F(RobotLocalizerTest, BadStateThrowsAndChangesNothing) {
+  const std::vector<Pose2> truth = route(kLoop, 0.0);
+  localizer_.setInitialPose(truth[0], Eigen::Vector3d(0.01, 0.01, 0.003).asDiagonal(), 0);
+  driveUntilFound({truth.begin(), truth.begin() + 10});
+  const std::vector<std::uint8_t> state = stateOf(localizer_);
+  RobotLocalizer target(localizerConfig(), LevelLayout{});
+  target.setLevelMap(0, grid_, 0.0);
+  target.setInitialPose(makePose2(7, 4, 1), Eigen::Matrix3d::Identity() * 0.01, 0);
+  target.update(0.0, Pose2::Identity(), scan(walls_, makePose2(7, 4, 1), rng_));
+  const std::vector<std::uint8_t> before = stateOf(target);
+  const LocalizationEstimate estimate = *target.estimate();
+  // Every prefix through the robot's own fields and the filter's header, then a sample.
+  for (std::size_t size = 0; size < state.size(); size += size < 1024 ? 1 : 89) {
+    const std::vector<std::uint8_t> prefix(state.begin(), state.begin() + std::ptrdiff_t(size));
+    EXPECT_THROW(loadInto(target, prefix), InputError) << size;
+  }
+  std::vector<std::uint8_t> bad = state;
+  bad[1] = 'x';
+  EXPECT_THROW(loadInto(target, bad), InputError);
+  EXPECT_EQ(stateOf(target), before);
+  EXPECT_TRUE(target.estimate()->T_map_base.matrix() == estimate.T_map_base.matrix());
+  loadInto(target, state);
+  EXPECT_EQ(stateOf(target), state);
+}
+
 }  // namespace
 }  // namespace mlm::base_station

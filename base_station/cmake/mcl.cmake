@@ -4,7 +4,8 @@ add_library(mlm_mcl STATIC
   src/likelihood_field.cpp
   src/level_layout.cpp
   src/monte_carlo_localizer.cpp
-  src/monte_carlo_localizer_filter.cpp)
+  src/monte_carlo_localizer_filter.cpp
+  src/monte_carlo_localizer_state.cpp)
 set_target_properties(mlm_mcl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(mlm_mcl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_mcl PUBLIC mlm_common PRIVATE yaml-cpp)

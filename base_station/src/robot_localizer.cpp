@@ -4,6 +4,34 @@
 #include <cmath>
 
 namespace mlm::base_station {
+namespace {
+
+constexpr char kMagic[4] = {'R', 'L', 'O', 'C'};
+constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kMaxTracks = 1'000'000;
+
+void writePose(bytes::Writer& out, const Pose2& pose) {
+  for (int col = 0; col < 3; ++col) {
+    for (int row = 0; row < 2; ++row) out.f64(pose.matrix()(row, col));
+  }
+}
+
+Pose2 readPose(bytes::Reader& in, const std::string& what) {
+  Pose2 pose = Pose2::Identity();
+  for (int col = 0; col < 3; ++col) {
+    for (int row = 0; row < 2; ++row) pose.matrix()(row, col) = in.f64();
+  }
+  if (!pose.matrix().allFinite()) in.fail(what + " is not finite");
+  return pose;
+}
+
+bool readFlag(bytes::Reader& in, const std::string& what) {
+  const std::uint8_t value = in.u8();
+  if (value > 1) in.fail(what + ": " + std::to_string(value) + " is not 0 or 1");
+  return value == 1;
+}
+
+}  // namespace
 
 void loadRobotLocalizerConfig(ConfigReader& reader, RobotLocalizerConfig& config) {
   reader.get("scan_matched_hypotheses", config.scan_matched_hypotheses);
@@ -143,6 +171,68 @@ RobotLocalizerUpdate RobotLocalizer::update(double stamp_s, const Pose2& T_odom_
     }
   }
   return out;
+}
+
+void RobotLocalizer::saveState(bytes::Writer& out) const {
+  out.raw(kMagic, 4);
+  out.u32(kVersion);
+  out.u8(global_pending_ ? 1 : 0);
+  out.f64(last_injection_);
+  out.u32(static_cast<std::uint32_t>(tracks_.size()));
+  for (const Track& track : tracks_) {
+    writePose(out, track.hypothesis.T_map_base);
+    out.i32(track.hypothesis.level);
+    out.f64(track.hypothesis.score);
+    writePose(out, track.T_odom_then);
+    out.f64(track.fit_sum);
+    out.i32(track.scans);
+  }
+  out.u8(hypotheses_stamp_s_ ? 1 : 0);
+  if (hypotheses_stamp_s_) out.f64(*hypotheses_stamp_s_);
+  out.u8(T_map_odom_ ? 1 : 0);
+  if (T_map_odom_) writePose(out, *T_map_odom_);
+  out.f64(z_m_);
+  mcl_.saveState(out);
+}
+
+void RobotLocalizer::loadState(bytes::Reader& in) {
+  // Own fields into locals; the filter's loadState, last, changes nothing when it throws.
+  in.expectMagic(kMagic, "robot localizer state");
+  const std::uint32_t version = in.u32();
+  if (version != kVersion) in.fail("state version " + std::to_string(version) + " is not known");
+  const bool global_pending = readFlag(in, "global_pending");
+  const double last_injection = in.f64();
+  const std::uint32_t count = in.u32();
+  if (count > kMaxTracks) {
+    in.fail(std::to_string(count) + " tracks (at most " + std::to_string(kMaxTracks) + ")");
+  }
+  std::vector<Track> tracks;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    Track& track = tracks.emplace_back();
+    track.hypothesis.T_map_base = readPose(in, "a track's hypothesis");
+    track.hypothesis.level = in.i32();
+    track.hypothesis.score = in.f64();
+    track.T_odom_then = readPose(in, "a track's odometry");
+    track.fit_sum = in.f64();
+    track.scans = in.i32();
+    if (!std::isfinite(track.hypothesis.score) || !std::isfinite(track.fit_sum) ||
+        track.scans < 0) {
+      in.fail("a track's score, fit or scan count is not valid");
+    }
+  }
+  std::optional<double> hypotheses_stamp_s;
+  if (readFlag(in, "has a hypotheses stamp")) hypotheses_stamp_s = in.f64();
+  std::optional<Pose2> T_map_odom;
+  if (readFlag(in, "has map -> odom")) T_map_odom = readPose(in, "map -> odom");
+  const double z_m = in.f64();
+  mcl_.loadState(in);
+
+  global_pending_ = global_pending;
+  last_injection_ = last_injection;
+  tracks_ = std::move(tracks);
+  hypotheses_stamp_s_ = hypotheses_stamp_s;
+  T_map_odom_ = T_map_odom;
+  z_m_ = z_m;
 }
 
 std::optional<Pose3> RobotLocalizer::poseInMap(const Pose2& T_odom_base) const {

@@ -17,6 +17,7 @@
 
 #include "multilevel_mapping/base_station/level_layout.hpp"
 #include "multilevel_mapping/base_station/likelihood_field.hpp"
+#include "multilevel_mapping/common/byte_io.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -221,6 +222,18 @@ class MonteCarloLocalizer {
   /// Floor height [m] of a particle's place: its level's, or interpolated along its ramp.
   double heightOf(const Particle& particle) const;
 
+  /// Appends everything that decides the filter's future updates but the config and the level
+  /// maps: the layout, the particles with their weights, the odometry of the last update, the
+  /// estimate and its path, the fit averages, the injection hypotheses and the random generator.
+  void saveState(bytes::Writer& out) const;
+  /// Restores what saveState wrote into a localizer with the config it was saved with; the level
+  /// maps are kept (set them before or after, the same as when saved). Throws InputError naming
+  /// the reader's source and byte offset when the state is truncated, of another format or
+  /// version, or not consistent (a count out of bounds, a particle not finite or on a ramp the
+  /// layout lacks, weights that do not match the particles, an unreadable generator state); the
+  /// localizer is then unchanged.
+  void loadState(bytes::Reader& in);
+
  private:
   struct LevelMap {
     LevelId id = 0;
@@ -257,7 +270,7 @@ class MonteCarloLocalizer {
   std::vector<Particle> particles_;
   std::vector<double> log_weights_;        // normalised: log of Particle::weight
   std::vector<std::uint8_t> impossible_;   // per particle: off its level or left a ramp's side
-  std::vector<float> beam_x_, beam_y_;     // selected endpoints in `base`
+  std::vector<float> beam_x_, beam_y_;     // selected endpoints in `base` (per update, not saved)
   std::optional<Pose2> T_odom_last_update_;
   std::optional<LocalizationEstimate> estimate_;
   bool force_update_ = false;

@@ -73,6 +73,15 @@ class RobotLocalizer {
   std::optional<Pose3> poseInMap(const Pose2& T_odom_base) const;
   const MonteCarloLocalizer& filter() const { return mcl_; }
 
+  /// Appends the state for a checkpoint: the pending global localization, the hypotheses being
+  /// verified, map -> odom and the filter's (MonteCarloLocalizer::saveState). Neither the config
+  /// nor the maps, and hasMap() follows setLevelMap; the scan matcher holds nothing else.
+  void saveState(bytes::Writer& out) const;
+  /// Restores what saveState wrote into a localizer with the config it was saved with; the maps
+  /// are kept (set them before or after). Throws InputError as MonteCarloLocalizer::loadState
+  /// does, and on a track that is not finite; the localizer is then unchanged.
+  void loadState(bytes::Reader& in);
+
  private:
   RobotLocalizerConfig config_;
   MonteCarloLocalizer mcl_;

@@ -45,6 +45,17 @@ class GyroYawIntegrator {
   double add(double stamp_s, const Vector3& angular_velocity_in_base_radps, double roll_rad,
              double pitch_rad);
 
+  /// What it integrated so far, for a checkpoint: restored, it goes on where it was.
+  struct State {
+    std::optional<double> last_stamp_s;
+    double yaw_rad = 0.0;
+  };
+  State state() const { return {last_stamp_s_, yaw_rad_}; }
+  void restore(const State& state) {
+    last_stamp_s_ = state.last_stamp_s;
+    yaw_rad_ = state.yaw_rad;
+  }
+
  private:
   std::optional<double> last_stamp_s_;
   double yaw_rad_ = 0.0;
@@ -80,7 +91,6 @@ class ScanSynchronizer {
   std::size_t droppedWithoutOdometry() const { return dropped_without_odometry_; }
   std::size_t droppedWithoutAttitude() const { return dropped_without_attitude_; }
 
- private:
   struct OdomSample {
     double stamp_s;
     Pose2 T_odom_base;
@@ -89,6 +99,29 @@ class ScanSynchronizer {
     double stamp_s;
     Attitude attitude;
   };
+  /// What it holds and counted, for a checkpoint: restored, it goes on where it was.
+  struct State {
+    std::deque<OdomSample> odometry;
+    std::deque<AttitudeSample> attitude;
+    std::deque<Scan> scans;
+    std::size_t dropped_scans = 0;
+    std::size_t dropped_without_odometry = 0;
+    std::size_t dropped_without_attitude = 0;
+  };
+  State state() const {
+    return {odometry_, attitude_, scans_, dropped_scans_, dropped_without_odometry_,
+            dropped_without_attitude_};
+  }
+  void restore(State state) {
+    odometry_ = std::move(state.odometry);
+    attitude_ = std::move(state.attitude);
+    scans_ = std::move(state.scans);
+    dropped_scans_ = state.dropped_scans;
+    dropped_without_odometry_ = state.dropped_without_odometry;
+    dropped_without_attitude_ = state.dropped_without_attitude;
+  }
+
+ private:
   std::optional<Pose2> odometryAt(double stamp_s) const;
   std::optional<Attitude> attitudeAt(double stamp_s) const;
   void trim(double oldest_needed_s);
