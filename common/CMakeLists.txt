@@ -39,7 +39,8 @@ mlm_target_options(mlm_ros_common)
 mlm_add_gtest(ros_conversions_test mlm_ros_common)
 
 # mlm_link_ros: mlm_link on ROS topics (LinkSender for robots, LinkReceiver for the base station).
-add_library(mlm_link_ros ros/src/link_ros.cpp)
+add_library(mlm_link_ros ros/src/link_ros.cpp ros/src/input_journal.cpp)
 target_link_libraries(mlm_link_ros PUBLIC mlm_ros_common mlm_link)
 add_dependencies(mlm_link_ros ${PROJECT_NAME}_generate_messages_cpp)
 mlm_target_options(mlm_link_ros)
+mlm_add_gtest(input_journal_test mlm_link_ros)

@@ -1,6 +1,7 @@
 #include "multilevel_mapping/ros/link_ros.hpp"
 
 #include "multilevel_mapping/common/errors.hpp"
+#include "multilevel_mapping/ros/message_bytes.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <ros/serialization.h>
@@ -15,27 +16,8 @@ constexpr char kPoseStream[] = "pose";
 
 std::string gridStream(LevelId level) { return "grid/" + std::to_string(level); }
 
-template <typename Message>
-std::vector<std::uint8_t> serialize(const Message& msg) {
-  std::vector<std::uint8_t> bytes(ros::serialization::serializationLength(msg));
-  ros::serialization::OStream out(bytes.data(), static_cast<std::uint32_t>(bytes.size()));
-  ros::serialization::serialize(out, msg);
-  return bytes;
-}
-
-// Throws InputError naming `where` when the bytes are not one whole message.
-template <typename Message>
-Message deserialize(const std::uint8_t* data, std::size_t size, const std::string& where) {
-  Message msg;
-  try {
-    ros::serialization::IStream in(const_cast<std::uint8_t*>(data), static_cast<std::uint32_t>(size));
-    ros::serialization::deserialize(in, msg);
-    if (in.getLength() != 0) throw InputError(where + ": bytes after the message");
-  } catch (const ros::Exception& e) {
-    throw InputError(where + ": not a whole message: " + e.what());
-  }
-  return msg;
-}
+using ros_bytes::deserialize;
+using ros_bytes::serialize;
 
 // A grid's payload: the grid's frame and exact origin pose (a serialized PoseStamped, so that
 // the base station's message is the robot's bit for bit), then the encoded cells.
@@ -198,18 +180,40 @@ void LinkSender::publish(const ros::Time& stamp, double clock_s) {
 
 LinkReceiver::LinkReceiver(ros::NodeHandle nh, std::string robot, const std::string& uplink_topic,
                            const std::string& ack_topic, GridHandler on_grid, PoseHandler on_pose,
-                           std::function<void(const ros::Time&)> on_uplink)
+                           std::function<void(const ros::Time&)> on_uplink,
+                           ros_journal::InputJournal* journal)
     : robot_(std::move(robot)),
       on_grid_(std::move(on_grid)),
       on_pose_(std::move(on_pose)),
-      on_uplink_(std::move(on_uplink)) {
+      on_uplink_(std::move(on_uplink)),
+      journal_(journal) {
   ack_pub_ = nh.advertise<multilevel_mapping::LinkAck>(ack_topic, 100);
-  sub_ = nh.subscribe<multilevel_mapping::LinkUplink>(
-      uplink_topic, 1000,
-      [this](const multilevel_mapping::LinkUplink::ConstPtr& msg) { onUplink(*msg); });
+  boost::function<void(const multilevel_mapping::LinkUplink::ConstPtr&)> handle =
+      [this](const multilevel_mapping::LinkUplink::ConstPtr& msg) { onUplink(*msg); };
+  // Journaled before it is applied and acknowledged: nothing acknowledged is lost when the base
+  // station dies before its next checkpoint.
+  if (journal_) handle = journal_->wrap<multilevel_mapping::LinkUplink>(uplink_topic, handle);
+  sub_ = nh.subscribe<multilevel_mapping::LinkUplink>(uplink_topic, 1000, handle);
 }
 
 void LinkReceiver::onUplink(const multilevel_mapping::LinkUplink& msg) {
+  take(msg);
+  if (!journal_ || !journal_->replaying()) acknowledge(msg.header.stamp);  // else done before
+  if (on_uplink_) on_uplink_(msg.header.stamp);
+}
+
+void LinkReceiver::acknowledge(const ros::Time& stamp) {
+  multilevel_mapping::LinkAck ack;
+  ack.header.stamp = stamp;
+  ack.header.frame_id = ros::this_node::getName();
+  ack.robot_id = robot_;
+  const link::Ack state = streams_.ack();
+  ack.through = state.through;
+  ack.also.assign(state.also.begin(), state.also.end());
+  ack_pub_.publish(ack);
+}
+
+void LinkReceiver::take(const multilevel_mapping::LinkUplink& msg) {
   figures_.bytes_received += ros::serialization::serializationLength(msg);
   figures_.robot_bytes_sent = std::max(figures_.robot_bytes_sent, msg.bytes_sent);
   figures_.packets_resent = std::max(figures_.packets_resent, msg.packets_resent);
@@ -234,15 +238,49 @@ void LinkReceiver::onUplink(const multilevel_mapping::LinkUplink& msg) {
     for (const link::Packet& ready : streams_.receive(std::move(packet))) apply(ready);
   }
   figures_.duplicates = streams_.stats().duplicates;
-  multilevel_mapping::LinkAck ack;
-  ack.header.stamp = msg.header.stamp;
-  ack.header.frame_id = ros::this_node::getName();
-  ack.robot_id = robot_;
-  const link::Ack state = streams_.ack();
-  ack.through = state.through;
-  ack.also.assign(state.also.begin(), state.also.end());
-  ack_pub_.publish(ack);
-  if (on_uplink_) on_uplink_(msg.header.stamp);
+}
+
+namespace {
+constexpr char kReceiverMagic[4] = {'M', 'L', 'L', 'R'};
+constexpr std::uint32_t kReceiverFormat = 1;
+}  // namespace
+
+void LinkReceiver::saveState(bytes::Writer& out) const {
+  out.raw(kReceiverMagic, 4);
+  out.u32(kReceiverFormat);
+  streams_.saveState(out);
+  out.u64(grids_.size());
+  for (const auto& [stream, grid] : grids_) {
+    out.str(stream);
+    const std::vector<std::uint8_t> whole = link::encodeGrid(nullptr, grid);
+    out.u64(whole.size());
+    out.raw(whole.data(), whole.size());
+  }
+  link::writeLinkFigures(out, figures_);
+}
+
+void LinkReceiver::loadState(bytes::Reader& in) {
+  in.expectMagic(kReceiverMagic, "link receiver state");
+  if (const std::uint32_t format = in.u32(); format != kReceiverFormat) {
+    in.fail("link receiver state format " + std::to_string(format) + ", this build reads " +
+            std::to_string(kReceiverFormat));
+  }
+  link::InboundStreams streams;
+  streams.loadState(in);
+  std::map<std::string, link::GridImage> grids;
+  const std::uint64_t count = in.u64();
+  if (count > in.left() / 12) in.fail(std::to_string(count) + " grids cannot fit");
+  for (std::uint64_t i = 0; i < count; ++i) {
+    std::string stream = in.str(256);
+    const std::uint64_t size = in.u64();
+    const std::uint8_t* p = in.raw(size);
+    grids[stream] = link::decodeGrid(nullptr, std::vector<std::uint8_t>(p, p + size),
+                                     robot_ + " link grid " + stream);
+  }
+  const link::LinkFigures figures = link::readLinkFigures(in);
+  streams_ = std::move(streams);
+  grids_ = std::move(grids);
+  figures_ = figures;
 }
 
 void LinkReceiver::apply(const link::Packet& packet) {

@@ -8,6 +8,7 @@
 #include "multilevel_mapping/common/grid_delta.hpp"
 #include "multilevel_mapping/common/link_config.hpp"
 #include "multilevel_mapping/common/store_forward.hpp"
+#include "multilevel_mapping/ros/input_journal.hpp"
 
 #include <geometry_msgs/PoseStamped.h>
 #include <multilevel_mapping/LevelGrid.h>
@@ -89,13 +90,21 @@ class LinkReceiver {
   /// Takes `uplink_topic`'s messages and answers on `ack_topic`.
   LinkReceiver(ros::NodeHandle nh, std::string robot, const std::string& uplink_topic,
                const std::string& ack_topic, GridHandler on_grid, PoseHandler on_pose,
-               std::function<void(const ros::Time&)> on_uplink);
+               std::function<void(const ros::Time&)> on_uplink,
+               ros_journal::InputJournal* journal = nullptr);
 
   const link::LinkFigures& figures() const { return figures_; }
   std::uint32_t numPublishers() const { return sub_.getNumPublishers(); }
 
+  /// What was received, applied and held, and the grids deltas apply on: for a checkpoint.
+  void saveState(bytes::Writer& out) const;
+  /// Restores saveState's bytes; throws InputError and changes nothing when they are bad.
+  void loadState(bytes::Reader& in);
+
  private:
   void onUplink(const multilevel_mapping::LinkUplink& msg);
+  void take(const multilevel_mapping::LinkUplink& msg);
+  void acknowledge(const ros::Time& stamp);
   void apply(const link::Packet& packet);
 
   std::string robot_;
@@ -107,6 +116,7 @@ class LinkReceiver {
   ros::Subscriber sub_;
   ros::Publisher ack_pub_;
   link::LinkFigures figures_;
+  ros_journal::InputJournal* journal_;  // may be null
 };
 
 }  // namespace mlm::link_ros
