@@ -5,7 +5,7 @@
 // maps and figures.
 #include "multilevel_mapping/base_station/base_station.hpp"
 
-#include "multilevel_mapping/common/byte_io.hpp"
+#include "multilevel_mapping/common/pose_bytes.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,64 +19,20 @@ constexpr char kMagic[4] = {'M', 'L', 'B', 'S'};
 constexpr std::uint32_t kFormat = 1;
 constexpr std::size_t kMaxName = 256;
 
-// A count of items that take at least `item_bytes` each: bounded by what is left to read, so
-// a corrupt count fails here instead of allocating.
-std::size_t readCount(bytes::Reader& in, std::size_t item_bytes, const char* what) {
-  const std::uint64_t n = in.u64();
-  if (n > in.left() / std::max<std::size_t>(item_bytes, 1)) {
-    in.fail(std::to_string(n) + " " + what + " cannot fit in the bytes left");
-  }
-  return static_cast<std::size_t>(n);
-}
-
-double finite(bytes::Reader& in, const char* what) {
-  const double v = in.f64();
-  if (!std::isfinite(v)) in.fail(std::string(what) + " is not finite");
-  return v;
-}
-
-void writePose2(bytes::Writer& out, const Pose2& pose) {
-  for (int r = 0; r < 2; ++r) {
-    for (int c = 0; c < 3; ++c) out.f64(pose.matrix()(r, c));
-  }
-}
-
-Pose2 readPose2(bytes::Reader& in) {
-  Pose2 pose = Pose2::Identity();
-  for (int r = 0; r < 2; ++r) {
-    for (int c = 0; c < 3; ++c) pose.matrix()(r, c) = finite(in, "a pose");
-  }
-  return pose;
-}
-
-void writePose3(bytes::Writer& out, const Pose3& pose) {
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 4; ++c) out.f64(pose.matrix()(r, c));
-  }
-}
-
-Pose3 readPose3(bytes::Reader& in) {
-  Pose3 pose = Pose3::Identity();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 4; ++c) pose.matrix()(r, c) = finite(in, "a pose");
-  }
-  return pose;
-}
-
 void writeTrajectory(bytes::Writer& out, const Trajectory& trajectory) {
   out.u64(trajectory.size());
   for (const StampedPose& p : trajectory) {
     out.f64(p.stamp_s);
-    writePose3(out, p.pose);
+    bytes::writePose(out, p.pose);
   }
 }
 
 Trajectory readTrajectory(bytes::Reader& in) {
-  const std::size_t n = readCount(in, 13 * 8, "poses");
+  const std::size_t n = bytes::readCount(in, 13 * 8, "poses");
   Trajectory trajectory(n);
   for (StampedPose& p : trajectory) {
-    p.stamp_s = finite(in, "a stamp");
-    p.pose = readPose3(in);
+    p.stamp_s = bytes::readFinite(in, "a stamp");
+    p.pose = bytes::readPose<Pose3>(in, "a pose");
   }
   return trajectory;
 }
@@ -87,7 +43,7 @@ void writeDoubles(bytes::Writer& out, const std::vector<double>& values) {
 }
 
 std::vector<double> readDoubles(bytes::Reader& in) {
-  std::vector<double> values(readCount(in, 8, "values"));
+  std::vector<double> values(bytes::readCount(in, 8, "values"));
   for (double& v : values) v = in.f64();
   return values;
 }
@@ -96,7 +52,7 @@ void writeGrid(bytes::Writer& out, const OccupancyGrid& grid) {
   out.f64(grid.resolution());
   out.i32(grid.width());
   out.i32(grid.height());
-  writePose2(out, grid.origin());
+  bytes::writePose(out, grid.origin());
   out.i32(grid.level());
   out.f64(grid.levelHeight());
   out.raw(grid.cells().data(), grid.cells().size() * sizeof(float));
@@ -108,9 +64,9 @@ OccupancyGrid readGrid(bytes::Reader& in) {
   const std::int32_t width = in.i32();
   const std::int32_t height = in.i32();
   if (width < 0 || height < 0) in.fail("a grid size is negative");
-  const Pose2 origin = readPose2(in);
+  const Pose2 origin = bytes::readPose<Pose2>(in, "a pose");
   const LevelId level = in.i32();
-  const double level_height = finite(in, "a level height");
+  const double level_height = bytes::readFinite(in, "a level height");
   const std::uint64_t cells = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
   if (cells > in.left() / sizeof(float)) in.fail("a grid's cells are cut short");
   OccupancyGrid grid(resolution, width, height, origin, level, level_height);
@@ -127,7 +83,7 @@ void writeAlignment(bytes::Writer& out, const RobotAlignment& a) {
   out.f64(a.best.height_m);
   const MapAlignment& m = a.best.alignment;
   out.u8(m.merged);
-  writePose2(out, m.T_a_b);
+  bytes::writePose(out, m.T_a_b);
   out.f64(m.acceptance_index);
   out.f64(m.wall_agreement);
   out.i32(m.hypotheses);
@@ -150,7 +106,7 @@ RobotAlignment readAlignment(bytes::Reader& in) {
   a.best.height_m = in.f64();
   MapAlignment& m = a.best.alignment;
   m.merged = in.u8() != 0;
-  m.T_a_b = readPose2(in);
+  m.T_a_b = bytes::readPose<Pose2>(in, "a pose");
   m.acceptance_index = in.f64();
   m.wall_agreement = in.f64();
   m.hypotheses = in.i32();
@@ -180,7 +136,7 @@ void BaseStation::saveState(bytes::Writer& out) const {
   for (const auto& [name, robot] : robots_) {
     out.str(name);
     out.u8(robot.T_map_robotmap.has_value());
-    if (robot.T_map_robotmap) writePose3(out, *robot.T_map_robotmap);
+    if (robot.T_map_robotmap) bytes::writePose(out, *robot.T_map_robotmap);
     out.u8(robot.start_known);
     out.u64(robot.grids.size());
     for (const auto& [level, grid] : robot.grids) {
@@ -215,17 +171,17 @@ void BaseStation::loadState(bytes::Reader& in) {
     }
   }
   std::map<std::string, std::vector<double>> timings;
-  for (std::size_t i = readCount(in, 12, "timing modules"); i > 0; --i) {
+  for (std::size_t i = bytes::readCount(in, 12, "timing modules"); i > 0; --i) {
     std::string module = in.str(kMaxName);
     timings[module] = readDoubles(in);
   }
   std::map<std::string, Robot> robots;
-  for (std::size_t i = readCount(in, 16, "robots"); i > 0; --i) {
+  for (std::size_t i = bytes::readCount(in, 16, "robots"); i > 0; --i) {
     const std::string name = in.str(kMaxName);
     Robot& robot = robots[name];
-    if (in.u8() != 0) robot.T_map_robotmap = readPose3(in);
+    if (in.u8() != 0) robot.T_map_robotmap = bytes::readPose<Pose3>(in, "a pose");
     robot.start_known = in.u8() != 0;
-    for (std::size_t g = readCount(in, 80, "grids"); g > 0; --g) {
+    for (std::size_t g = bytes::readCount(in, 80, "grids"); g > 0; --g) {
       const LevelId level = in.i32();
       robot.grids[level] = readGrid(in);
     }

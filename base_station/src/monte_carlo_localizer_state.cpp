@@ -1,6 +1,8 @@
 // MonteCarloLocalizer's checkpoint: saveState and loadState.
 #include "multilevel_mapping/base_station/monte_carlo_localizer.hpp"
 
+#include "multilevel_mapping/common/pose_bytes.hpp"
+
 #include <algorithm>
 #include <sstream>
 
@@ -15,33 +17,12 @@ constexpr std::uint64_t kMaxItems = 10'000'000;  // levels, outline points, ramp
 constexpr std::uint64_t kParticlesPerMax = 10;  // particles per config max_particles
 constexpr std::size_t kMaxRngChars = 1 << 16;   // the text of an mt19937_64 is about 6,500
 
-std::uint32_t readCount(bytes::Reader& in, std::uint64_t limit, const std::string& what) {
+std::uint32_t readCountAtMost(bytes::Reader& in, std::uint64_t limit, const std::string& what) {
   const std::uint32_t n = in.u32();
   if (n > limit) {
     in.fail(std::to_string(n) + " " + what + " (at most " + std::to_string(limit) + ")");
   }
   return n;
-}
-
-bool readFlag(bytes::Reader& in, const std::string& what) {
-  const std::uint8_t value = in.u8();
-  if (value > 1) in.fail(what + ": " + std::to_string(value) + " is not 0 or 1");
-  return value == 1;
-}
-
-void writePose(bytes::Writer& out, const Pose2& pose) {
-  for (int col = 0; col < 3; ++col) {
-    for (int row = 0; row < 2; ++row) out.f64(pose.matrix()(row, col));
-  }
-}
-
-Pose2 readPose(bytes::Reader& in, const std::string& what) {
-  Pose2 pose = Pose2::Identity();
-  for (int col = 0; col < 3; ++col) {
-    for (int row = 0; row < 2; ++row) pose.matrix()(row, col) = in.f64();
-  }
-  if (!pose.matrix().allFinite()) in.fail(what + " is not finite");
-  return pose;
 }
 
 void writeLayout(bytes::Writer& out, const LevelLayout& layout) {
@@ -71,20 +52,20 @@ LevelLayout readLayout(bytes::Reader& in) {
   LevelLayout layout;
   // Vectors grow as read, never reserved by a count: a count larger than the bytes fails as
   // truncated after allocating no more than the bytes hold.
-  const std::uint32_t levels = readCount(in, kMaxItems, "levels");
+  const std::uint32_t levels = readCountAtMost(in, kMaxItems, "levels");
   std::uint64_t items = levels;
   for (std::uint32_t i = 0; i < levels; ++i) {
     LevelOutline& level = layout.levels.emplace_back();
     level.id = in.i32();
     level.height_m = in.f64();
-    const std::uint32_t points = readCount(in, kMaxItems - items, "outline points");
+    const std::uint32_t points = readCountAtMost(in, kMaxItems - items, "outline points");
     items += points;
     for (std::uint32_t k = 0; k < points; ++k) {
       const double x = in.f64();
       level.outline.emplace_back(x, in.f64());
     }
   }
-  const std::uint32_t ramps = readCount(in, kMaxItems - items, "ramps");
+  const std::uint32_t ramps = readCountAtMost(in, kMaxItems - items, "ramps");
   for (std::uint32_t i = 0; i < ramps; ++i) {
     Ramp& ramp = layout.ramps.emplace_back();
     ramp.from_level = in.i32();
@@ -128,14 +109,14 @@ Particle readParticle(bytes::Reader& in, std::size_t ramps) {
 
 std::vector<Particle> readParticles(bytes::Reader& in, std::uint64_t limit, std::size_t ramps,
                                     const std::string& what) {
-  const std::uint32_t count = readCount(in, limit, what);
+  const std::uint32_t count = readCountAtMost(in, limit, what);
   std::vector<Particle> particles;
   for (std::uint32_t i = 0; i < count; ++i) particles.push_back(readParticle(in, ramps));
   return particles;
 }
 
 void writeEstimate(bytes::Writer& out, const LocalizationEstimate& e) {
-  writePose(out, e.T_map_base);
+  bytes::writePose(out, e.T_map_base);
   for (int k = 0; k < 9; ++k) out.f64(e.covariance(k));
   out.i32(e.level);
   out.f64(e.level_weight);
@@ -150,29 +131,29 @@ void writeEstimate(bytes::Writer& out, const LocalizationEstimate& e) {
 
 LocalizationEstimate readEstimate(bytes::Reader& in) {
   LocalizationEstimate e;
-  e.T_map_base = readPose(in, "the estimate's pose");
+  e.T_map_base = bytes::readPose<Pose2>(in, "the estimate's pose");
   for (int k = 0; k < 9; ++k) e.covariance(k) = in.f64();
   e.level = in.i32();
   e.level_weight = in.f64();
   e.cluster_weight = in.f64();
   e.z_m = in.f64();
-  e.on_ramp = readFlag(in, "the estimate's on_ramp");
+  e.on_ramp = bytes::readFlag(in, "the estimate's on_ramp");
   e.position_std_m = in.f64();
   e.n_eff = in.f64();
   e.particle_count = in.u64();
-  e.converged = readFlag(in, "the estimate's converged");
+  e.converged = bytes::readFlag(in, "the estimate's converged");
   return e;
 }
 
 void writePoseHypothesis(bytes::Writer& out, const PoseHypothesis& h) {
-  writePose(out, h.T_map_base);
+  bytes::writePose(out, h.T_map_base);
   out.i32(h.level);
   out.f64(h.score);
 }
 
 PoseHypothesis readPoseHypothesis(bytes::Reader& in) {
   PoseHypothesis h;
-  h.T_map_base = readPose(in, "a hypothesis's pose");
+  h.T_map_base = bytes::readPose<Pose2>(in, "a hypothesis's pose");
   h.level = in.i32();
   h.score = in.f64();
   if (!std::isfinite(h.score)) in.fail("a hypothesis's score is not finite");
@@ -197,7 +178,7 @@ void MonteCarloLocalizer::saveState(bytes::Writer& out) const {
   out.u32(static_cast<std::uint32_t>(impossible_.size()));
   out.raw(impossible_.data(), impossible_.size());
   out.u8(T_odom_last_update_ ? 1 : 0);
-  if (T_odom_last_update_) writePose(out, *T_odom_last_update_);
+  if (T_odom_last_update_) bytes::writePose(out, *T_odom_last_update_);
   out.u8(estimate_ ? 1 : 0);
   if (estimate_) writeEstimate(out, *estimate_);
   out.u8(force_update_ ? 1 : 0);
@@ -246,19 +227,19 @@ void MonteCarloLocalizer::loadState(bytes::Reader& in) {
   expectOnePerParticle("impossible flags");
   std::vector<std::uint8_t> impossible;
   for (std::size_t i = 0; i < particles.size(); ++i) {
-    impossible.push_back(readFlag(in, "an impossible flag"));
+    impossible.push_back(bytes::readFlag(in, "an impossible flag"));
   }
   std::optional<Pose2> T_odom_last_update;
-  if (readFlag(in, "has odometry")) T_odom_last_update = readPose(in, "the last odometry");
+  if (bytes::readFlag(in, "has odometry")) T_odom_last_update = bytes::readPose<Pose2>(in, "the last odometry");
   std::optional<LocalizationEstimate> estimate;
-  if (readFlag(in, "has an estimate")) estimate = readEstimate(in);
-  const bool force_update = readFlag(in, "force_update");
-  const bool initialized = readFlag(in, "initialized");
+  if (bytes::readFlag(in, "has an estimate")) estimate = readEstimate(in);
+  const bool force_update = bytes::readFlag(in, "force_update");
+  const bool initialized = bytes::readFlag(in, "initialized");
   const double w_slow = in.f64();
   const double w_fast = in.f64();
   const double last_fit = in.f64();
   std::vector<PoseHypothesis> injection_hypotheses;
-  const std::uint32_t hypotheses = readCount(in, kMaxItems, "injection hypotheses");
+  const std::uint32_t hypotheses = readCountAtMost(in, kMaxItems, "injection hypotheses");
   for (std::uint32_t i = 0; i < hypotheses; ++i) {
     injection_hypotheses.push_back(readPoseHypothesis(in));
   }
@@ -269,7 +250,7 @@ void MonteCarloLocalizer::loadState(bytes::Reader& in) {
     in.fail("the random generator's state does not parse");
   }
   std::optional<double> spare_gaussian;
-  if (readFlag(in, "has a spare gaussian")) spare_gaussian = in.f64();
+  if (bytes::readFlag(in, "has a spare gaussian")) spare_gaussian = in.f64();
 
   layout_ = std::move(layout);
   path_ = std::move(path);

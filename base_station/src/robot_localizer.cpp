@@ -1,5 +1,7 @@
 #include "multilevel_mapping/base_station/robot_localizer.hpp"
 
+#include "multilevel_mapping/common/pose_bytes.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -9,27 +11,6 @@ namespace {
 constexpr char kMagic[4] = {'R', 'L', 'O', 'C'};
 constexpr std::uint32_t kVersion = 1;
 constexpr std::uint32_t kMaxTracks = 1'000'000;
-
-void writePose(bytes::Writer& out, const Pose2& pose) {
-  for (int col = 0; col < 3; ++col) {
-    for (int row = 0; row < 2; ++row) out.f64(pose.matrix()(row, col));
-  }
-}
-
-Pose2 readPose(bytes::Reader& in, const std::string& what) {
-  Pose2 pose = Pose2::Identity();
-  for (int col = 0; col < 3; ++col) {
-    for (int row = 0; row < 2; ++row) pose.matrix()(row, col) = in.f64();
-  }
-  if (!pose.matrix().allFinite()) in.fail(what + " is not finite");
-  return pose;
-}
-
-bool readFlag(bytes::Reader& in, const std::string& what) {
-  const std::uint8_t value = in.u8();
-  if (value > 1) in.fail(what + ": " + std::to_string(value) + " is not 0 or 1");
-  return value == 1;
-}
 
 }  // namespace
 
@@ -180,17 +161,17 @@ void RobotLocalizer::saveState(bytes::Writer& out) const {
   out.f64(last_injection_);
   out.u32(static_cast<std::uint32_t>(tracks_.size()));
   for (const Track& track : tracks_) {
-    writePose(out, track.hypothesis.T_map_base);
+    bytes::writePose(out, track.hypothesis.T_map_base);
     out.i32(track.hypothesis.level);
     out.f64(track.hypothesis.score);
-    writePose(out, track.T_odom_then);
+    bytes::writePose(out, track.T_odom_then);
     out.f64(track.fit_sum);
     out.i32(track.scans);
   }
   out.u8(hypotheses_stamp_s_ ? 1 : 0);
   if (hypotheses_stamp_s_) out.f64(*hypotheses_stamp_s_);
   out.u8(T_map_odom_ ? 1 : 0);
-  if (T_map_odom_) writePose(out, *T_map_odom_);
+  if (T_map_odom_) bytes::writePose(out, *T_map_odom_);
   out.f64(z_m_);
   mcl_.saveState(out);
 }
@@ -200,7 +181,7 @@ void RobotLocalizer::loadState(bytes::Reader& in) {
   in.expectMagic(kMagic, "robot localizer state");
   const std::uint32_t version = in.u32();
   if (version != kVersion) in.fail("state version " + std::to_string(version) + " is not known");
-  const bool global_pending = readFlag(in, "global_pending");
+  const bool global_pending = bytes::readFlag(in, "global_pending");
   const double last_injection = in.f64();
   const std::uint32_t count = in.u32();
   if (count > kMaxTracks) {
@@ -209,10 +190,10 @@ void RobotLocalizer::loadState(bytes::Reader& in) {
   std::vector<Track> tracks;
   for (std::uint32_t i = 0; i < count; ++i) {
     Track& track = tracks.emplace_back();
-    track.hypothesis.T_map_base = readPose(in, "a track's hypothesis");
+    track.hypothesis.T_map_base = bytes::readPose<Pose2>(in, "a track's hypothesis");
     track.hypothesis.level = in.i32();
     track.hypothesis.score = in.f64();
-    track.T_odom_then = readPose(in, "a track's odometry");
+    track.T_odom_then = bytes::readPose<Pose2>(in, "a track's odometry");
     track.fit_sum = in.f64();
     track.scans = in.i32();
     if (!std::isfinite(track.hypothesis.score) || !std::isfinite(track.fit_sum) ||
@@ -221,9 +202,9 @@ void RobotLocalizer::loadState(bytes::Reader& in) {
     }
   }
   std::optional<double> hypotheses_stamp_s;
-  if (readFlag(in, "has a hypotheses stamp")) hypotheses_stamp_s = in.f64();
+  if (bytes::readFlag(in, "has a hypotheses stamp")) hypotheses_stamp_s = in.f64();
   std::optional<Pose2> T_map_odom;
-  if (readFlag(in, "has map -> odom")) T_map_odom = readPose(in, "map -> odom");
+  if (bytes::readFlag(in, "has map -> odom")) T_map_odom = bytes::readPose<Pose2>(in, "map -> odom");
   const double z_m = in.f64();
   mcl_.loadState(in);
 
