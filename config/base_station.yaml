@@ -12,6 +12,11 @@ merge_period_s: 2.0           # wall time between merged-map publications [s]
 finish_on_sim_done: true      # export the run when /sim/status reports done
 exit_when_done: false         # shut down after that export (the demo sets true)
 final_data_timeout_s: 15.0    # wall time to wait for the robots' last grids after done [s]
+checkpoint:                   # resume after a crash (base_station.launch respawns the node)
+  # dir: ""                   # set by the launch file (<output_dir>/checkpoint); "": none
+  period_s: 10.0              # sim time between checkpoints (at the next merge) [s]
+  resume: true                # resume from the checkpoint in dir when one is there,
+  max_age_s: 120.0            # at most this old (wall time) [s]; else it is moved aside
 merger:
   resolution_m: 0.05          # merged grid cell size [m]
   level_tolerance_m: 0.3      # floors closer in height are one level [m]

@@ -11,20 +11,30 @@
   <!-- Robots whose grids and poses come over the store-and-forward link -->
   <arg name="linked_robots" default="[]"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/run"/>
+  <!-- end the launch once the finished run is exported -->
   <arg name="exit_when_done" default="false"/>
+  <!-- restart the base station when it dies; it resumes from its checkpoint in checkpoint_dir
+       (checkpoints:=false: none, a restart starts empty) -->
+  <arg name="respawn" default="true"/>
+  <arg name="checkpoints" default="true"/>
+  <arg name="checkpoint_dir" default="$(arg output_dir)/checkpoint"/>
   <arg name="config" default="$(find multilevel_mapping)/config/base_station.yaml"/>
   <arg name="level_layout_file" default=""/>
   <arg name="ramps_robot" default=""/>
   <node pkg="multilevel_mapping" type="base_station_node" name="base_station" output="screen"
-        required="$(arg exit_when_done)">
+        respawn="$(arg respawn)" respawn_delay="1" required="$(eval arg('exit_when_done') and not arg('respawn'))">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam param="robots" subst_value="true">$(arg robots)</rosparam>
     <rosparam param="leaders" subst_value="true">$(arg leaders)</rosparam>
     <rosparam param="linked_robots" subst_value="true">$(arg linked_robots)</rosparam>
     <param name="output_dir" value="$(arg output_dir)"/>
-    <param name="exit_when_done" value="$(arg exit_when_done)"/>
+    <!-- with respawn, end_when_exported ends the launch: the base station stays up -->
+    <param name="exit_when_done" value="$(eval arg('exit_when_done') and not arg('respawn'))"/>
+    <param name="checkpoint/dir" value="$(eval arg('checkpoint_dir') if arg('checkpoints') else '')"/>
     <param name="localization/level_layout_file" value="$(arg level_layout_file)"/>
     <param name="localization/ramps_robot" value="$(arg ramps_robot)"/>
     <rosparam param="localization/robots" subst_value="true">$(arg localized_robots)</rosparam>
   </node>
+  <node if="$(eval arg('exit_when_done') and arg('respawn'))" pkg="multilevel_mapping" type="end_when_exported.py"
+        name="end_when_exported" output="screen" required="true"/>
 </launch>

@@ -10,6 +10,10 @@
   <arg name="seed" default="1"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/$(arg world)"/>
   <arg name="exit_when_done" default="true"/>
+  <!-- the base station restarts when it dies and resumes from its checkpoint -->
+  <arg name="respawn" default="true"/>
+  <arg name="checkpoints" default="true"/>
+  <arg name="checkpoint_dir" default="$(arg output_dir)/checkpoint"/>
   <arg name="rviz" default="false"/>
   <!-- true for worlds whose follower has route: cmd_vel (scripts/demo.sh sets it for them) -->
   <arg name="drive" default="false"/>
@@ -63,6 +67,9 @@
     <arg name="linked_robots" value="$(arg linked)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="checkpoints" value="$(arg checkpoints)"/>
+    <arg name="checkpoint_dir" value="$(arg checkpoint_dir)"/>
     <arg name="level_layout_file" value="$(eval '' if arg('levels_from_leader') else arg('world_file'))"/>
     <arg name="ramps_robot" value="$(eval 'leader' if arg('levels_from_leader') else '')"/>
   </include>

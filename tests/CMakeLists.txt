@@ -55,6 +55,10 @@ add_test(NAME replay_test COMMAND ${PROJECT_SOURCE_DIR}/tests/replay_test.sh ${C
 # Store-and-forward: a lossy link and a 60 s outage lose no map data (maps equal bit for bit).
 add_test(NAME link_outage_test COMMAND ${PROJECT_SOURCE_DIR}/tests/link_outage_test.sh ${CMAKE_BINARY_DIR})
 
+# The base station killed twice mid-run resumes from its checkpoint and journal: the same maps.
+add_test(NAME base_station_crash_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/base_station_crash_test.sh ${CMAKE_BINARY_DIR})
+
 # The leader's pipeline on mezzanine without ROS: odometry ATE and the 2.5D map's figures.
 add_test(NAME leader_map_offline_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_map_offline_test.sh ${CMAKE_BINARY_DIR})

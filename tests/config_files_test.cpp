@@ -87,5 +87,27 @@ TEST(ConfigFiles, TheLevelSourceIsOneRobotInRobotsOrAFile) {
             "leader params: ramps_period_s: must be positive");
 }
 
+TEST(ConfigFiles, TheCheckpointSectionIsReadAndABadValueNamed) {
+  auto load = [](const std::string& yaml) {
+    ConfigReader reader = ConfigReader::fromString(yaml, "base_station params");
+    base_station::BaseStationNodeConfig config;
+    base_station::loadBaseStationNodeConfig(reader, config);
+    return config.checkpoint;
+  };
+  const base_station::CheckpointConfig checkpoint =
+      load("checkpoint: {dir: /tmp/c, period_s: 5, resume: false, max_age_s: 30}\n");
+  EXPECT_EQ(checkpoint.dir, "/tmp/c");
+  EXPECT_DOUBLE_EQ(checkpoint.period_s, 5.0);
+  EXPECT_FALSE(checkpoint.resume);
+  EXPECT_DOUBLE_EQ(checkpoint.max_age_s, 30.0);
+  EXPECT_EQ(load("robots: [follower]\n").dir, "");  // none unless asked for
+  EXPECT_EQ(test::inputErrorOf([&] { load("checkpoint: {period_s: 0}\n"); }),
+            "base_station params: checkpoint: period_s: must be positive");
+  EXPECT_EQ(test::inputErrorOf([&] { load("checkpoint: {max_age_s: -1}\n"); }),
+            "base_station params: checkpoint: max_age_s: must not be negative");
+  EXPECT_EQ(test::inputErrorOf([&] { load("checkpoint: {folder: /tmp}\n"); }),
+            "base_station params: checkpoint: folder: unknown key");
+}
+
 }  // namespace
 }  // namespace mlm

@@ -8,8 +8,12 @@
 #include "robot_localization_ros.hpp"
 
 #include "multilevel_mapping/base_station/node_config.hpp"
+#include "multilevel_mapping/common/checkpoint_file.hpp"
 #include "multilevel_mapping/common/errors.hpp"
+#include "multilevel_mapping/common/pose_bytes.hpp"
+#include "multilevel_mapping/ros/input_journal.hpp"
 #include "multilevel_mapping/ros/link_ros.hpp"
+#include "multilevel_mapping/ros/message_bytes.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
@@ -24,15 +28,18 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <std_msgs/Header.h>
+#include <std_msgs/String.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 
 namespace mlm::base_station {
 namespace topics {
@@ -49,6 +56,7 @@ constexpr char kSimStatus[] = "/sim/status";
 constexpr char kMergedGrid[] = "merged_grid";
 constexpr char kFrameDone[] = "frame_done";  // in ~
 constexpr char kMergeStatus[] = "merge_status";  // in ~
+constexpr char kRunExported[] = "run_exported";  // in ~
 constexpr char kMapLevelPrefix[] = "map_level_";
 }  // namespace topics
 
@@ -61,19 +69,25 @@ class BaseStationNode {
     for (const std::string& robot : config_.robots) subscribeRobot(robot);
     relayRampGoalsOfLeaders();
     if (config_.localization.enabled) setUpLocalization();
-    status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &BaseStationNode::onSimStatus, this);
+    status_sub_ = subscribe<multilevel_mapping::SimStatus>(
+        topics::kSimStatus, 1,
+        [this](const multilevel_mapping::SimStatus::ConstPtr& msg) { onSimStatus(msg); });
     merged_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kMergedGrid, 10, true);
     merge_status_pub_ = private_nh.advertise<multilevel_mapping::MergeStatus>(topics::kMergeStatus, 10, true);
     export_srv_ = private_nh.advertiseService("export", &BaseStationNode::onExport, this);
     // Merges follow sim time (in onPose), so that a run's maps, and the localization in them,
     // do not depend on the machine; the wall timer only keeps tf fresh and finishes the run.
+    run_exported_pub_ = private_nh.advertise<std_msgs::String>(topics::kRunExported, 1, true);
+    if (!config_.checkpoint.dir.empty()) resumeFromCheckpoint();
     merge_timer_ = nh_.createWallTimer(ros::WallDuration(0.5), &BaseStationNode::onWallTimer, this);
     ready_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), &BaseStationNode::onReadyCheck, this);
   }
 
-  /// Exports what has been gathered unless a finished run was exported already.
+  /// Exports what has been gathered unless a finished run was exported already. A finished run
+  /// needs its checkpoint no more: it is removed, so that the next run does not resume it.
   void exportAtShutdown() {
     if (!exported_) exportRun("shutdown");
+    if (sim_done_ && exported_) removeCheckpoint();
   }
 
  private:
@@ -81,8 +95,18 @@ class BaseStationNode {
     ros::Time last_grid_stamp;
     ros::Time last_pose_stamp;
     bool has_pose = false;
+    std::vector<std::uint8_t> initial_pose;  // the last start pose taken, serialized
     ros::Subscriber pose_sub;
   };
+
+  // Every input goes through the journal (once the checkpoint folder is set): a restarted base
+  // station replays what came after its checkpoint.
+  template <typename Message, typename Handler>
+  ros::Subscriber subscribe(const std::string& topic, std::uint32_t queue, Handler handle) {
+    return nh_.subscribe<Message>(
+        topic, queue,
+        journal_.wrap<Message>(topic, std::function<void(const boost::shared_ptr<const Message>&)>(handle)));
+  }
 
   void loadConfig(ros::NodeHandle& private_nh) {
     ConfigReader params = ros_conversions::privateParams(private_nh);
@@ -95,7 +119,7 @@ class BaseStationNode {
     if (!config_.localization.level_layout_file.empty()) {
       layout = loadLevelLayout(config_.localization.level_layout_file);  // InputError: fatal
     } else if (!ramps_robot.empty()) {
-      ramps_sub_ = nh_.subscribe<multilevel_mapping::SurfaceRamps>(
+      ramps_sub_ = subscribe<multilevel_mapping::SurfaceRamps>(
           "/" + ramps_robot + "/" + topics::kSurfaceRamps, 2,
           [this, ramps_robot](const multilevel_mapping::SurfaceRamps::ConstPtr& msg) {
             station_->addBytesReceived(ramps_robot, ros::serialization::serializationLength(*msg));
@@ -114,7 +138,7 @@ class BaseStationNode {
       }
       localizers_.emplace(robot, std::make_unique<RobotLocalizationRos>(
                                      nh_, robot, config_, layout, *station_, tf_buffer_,
-                                     tf_broadcaster_, [this] { acknowledge(); }));
+                                     tf_broadcaster_, [this] { acknowledge(); }, journal_));
     }
   }
 
@@ -122,9 +146,11 @@ class BaseStationNode {
   void relayRampGoalsOfLeaders() {
     for (const std::string& robot : config_.robots) {
       if (std::find(config_.leaders.begin(), config_.leaders.end(), robot) != config_.leaders.end()) {
-        subs_.push_back(nh_.subscribe<geometry_msgs::PoseStamped>(
+        subs_.push_back(subscribe<geometry_msgs::PoseStamped>(
             "/" + robot + "/" + topics::kRampGoal, 10,
             [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) {
+              // A restarted base station hears the last (latched) goal again.
+              if (relayed_goals_.count({robot, msg->header.stamp.toNSec()}) != 0) return;
               pending_goals_.push_back({robot, *msg});
               relayRampGoals();
             }));
@@ -172,6 +198,7 @@ class BaseStationNode {
       out.pose = ros_conversions::toPoseMsg(T_followermap_goal);
       goal_pubs_.at(*chosen).publish(out);
       ++goals_sent_[*chosen];
+      relayed_goals_.insert({leader, goal.header.stamp.toNSec()});
       ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) sent to %s as (%.2f, %.2f) in %s",
                leader.c_str(), goal.pose.position.x, goal.pose.position.y, chosen->c_str(),
                out.pose.position.x, out.pose.position.y, out.header.frame_id.c_str());
@@ -194,24 +221,24 @@ class BaseStationNode {
           nh_, robot, uplink, ack,
           [this, robot](const multilevel_mapping::LevelGrid& msg) { onGrid(robot, msg, false); },
           [this, robot](const geometry_msgs::PoseStamped& msg) { takePose(robot, msg); },
-          [this, robot](const ros::Time& stamp) { onUplink(robot, stamp); });
+          [this, robot](const ros::Time& stamp) { onUplink(robot, stamp); }, &journal_);
     } else {
-      subs_.push_back(nh_.subscribe<multilevel_mapping::LevelGrid>(
+      subs_.push_back(subscribe<multilevel_mapping::LevelGrid>(
           ns + topics::kLevelGrid, 20,
           [this, robot](const multilevel_mapping::LevelGrid::ConstPtr& msg) { onGrid(robot, *msg, true); }));
-      robot_state_[robot].pose_sub = nh_.subscribe<geometry_msgs::PoseStamped>(
+      robot_state_[robot].pose_sub = subscribe<geometry_msgs::PoseStamped>(
           ns + topics::kPose, 1000,
           [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) { onPose(robot, *msg); });
     }
-    subs_.push_back(nh_.subscribe<multilevel_mapping::Timing>(
+    subs_.push_back(subscribe<multilevel_mapping::Timing>(
         ns + topics::kTiming, 20,
         [this, robot](const multilevel_mapping::Timing::ConstPtr& msg) { onTiming(robot, *msg); }));
-    subs_.push_back(nh_.subscribe<nav_msgs::Odometry>(
+    subs_.push_back(subscribe<nav_msgs::Odometry>(
         ns + topics::kGroundTruth, 1000, [this, robot](const nav_msgs::Odometry::ConstPtr& msg) {
           station_->addGroundTruth(robot, msg->header.stamp.toSec(),
                                    ros_conversions::fromPoseMsg(msg->pose.pose));
         }));
-    subs_.push_back(nh_.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+    subs_.push_back(subscribe<geometry_msgs::PoseWithCovarianceStamped>(
         ns + topics::kInitialPose, 1,
         [this, robot](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
           onInitialPose(robot, *msg);
@@ -263,6 +290,14 @@ class BaseStationNode {
     if (!last_merge_stamp_ || (stamp - *last_merge_stamp_).toSec() >= config_.merge_period_s) {
       last_merge_stamp_ = stamp;
       mergeAndPublish();
+      // Only right after a merge: merging the restored grids again then gives a resumed base
+      // station's localizers the very maps the live ones had.
+      if (!config_.checkpoint.dir.empty() && !journal_.replaying() &&
+          (!last_checkpoint_stamp_ ||
+           (stamp - *last_checkpoint_stamp_).toSec() >= config_.checkpoint.period_s)) {
+        last_checkpoint_stamp_ = stamp;
+        writeCheckpoint();
+      }
     }
   }
 
@@ -311,6 +346,11 @@ class BaseStationNode {
   }
 
   void onInitialPose(const std::string& robot, const geometry_msgs::PoseWithCovarianceStamped& msg) {
+    // A restarted base station hears the latched start pose again: taken already, and taking it
+    // again would put the localization back at the start.
+    std::vector<std::uint8_t> bytes = ros_bytes::serialize(msg);
+    if (bytes == robot_state_[robot].initial_pose) return;
+    robot_state_[robot].initial_pose = std::move(bytes);
     if (!msg.header.frame_id.empty() && msg.header.frame_id != config_.map_frame) {
       ROS_ERROR("base_station: initial pose of %s is in frame '%s', expected '%s': ignored",
                 robot.c_str(), msg.header.frame_id.c_str(), config_.map_frame.c_str());
@@ -478,18 +518,306 @@ class BaseStationNode {
     return true;
   }
 
+  // --- Checkpoints -------------------------------------------------------------------------
+  // <dir>/base_station.ckpt holds everything gathered (station, node bookkeeping, localizers,
+  // link receivers) as of a merge; <dir>/inputs.journal every message taken in since, in the
+  // order taken in, each appended before it is handled (so before its uplink is acknowledged).
+  // Resuming loads the first and replays the second.
+
+  std::filesystem::path checkpointPath() const {
+    return std::filesystem::path(config_.checkpoint.dir) / "base_station.ckpt";
+  }
+  std::filesystem::path journalPath() const {
+    return std::filesystem::path(config_.checkpoint.dir) / "inputs.journal";
+  }
+
+  double wallTimeS() const {
+    return wall_time_before_s_ +
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+  void resumeFromCheckpoint() {
+    namespace fs = std::filesystem;
+    std::error_code error;
+    fs::create_directories(config_.checkpoint.dir, error);
+    if (error) {
+      throw InputError("checkpoint/dir: " + config_.checkpoint.dir +
+                       ": cannot create the folder: " + error.message());
+    }
+    const fs::path path = checkpointPath();
+    bool resumed = false;
+    if (fs::exists(path, error)) {
+      const auto modified = fs::last_write_time(path, error);
+      const double age_s =
+          error ? 0.0 : std::chrono::duration<double>(fs::file_time_type::clock::now() - modified).count();
+      if (!config_.checkpoint.resume) {
+        moveAside(path, "checkpoint/resume is false");
+      } else if (age_s > config_.checkpoint.max_age_s) {
+        moveAside(path, "it is " + std::to_string(static_cast<long>(age_s)) +
+                            " s old, more than checkpoint/max_age_s");
+      } else {
+        resumed = loadCheckpoint(path);
+      }
+    }
+    if (resumed) mergeAndPublish();  // the maps again, and the localizers' maps, as they were
+    const fs::path journal = journalPath();
+    if (!resumed) fs::remove(journal, error);  // it went with a checkpoint not resumed
+    std::size_t replayed = 0;
+    try {
+      std::string problem;
+      replayed = journal_.open(journal.string(), &problem);
+      if (!problem.empty()) ROS_WARN("base_station: %s", problem.c_str());
+    } catch (const InputError& e) {
+      ROS_ERROR("base_station: %s: what came since the checkpoint is not replayed (moved to "
+                "%s.bad); linked robots send again only what is not acknowledged",
+                e.what(), journal.c_str());
+      fs::rename(journal, journal.string() + ".bad", error);
+      journal_.open(journal.string(), nullptr);  // InputError: the folder is unusable, fatal
+    }
+    if (resumed) {
+      ROS_INFO("base_station: resumed from %s (sim time %.1f s) and %zu messages journaled since",
+               path.c_str(), last_sim_stamp_.toSec(), replayed);
+    }
+    last_checkpoint_stamp_ = last_sim_stamp_;
+    writeCheckpoint();  // the starting point; empties the journal
+  }
+
+  void moveAside(const std::filesystem::path& path, const std::string& why) {
+    std::error_code error;
+    std::filesystem::rename(path, path.string() + ".old", error);
+    ROS_WARN("base_station: %s not resumed (%s): moved to %s.old; the run starts empty",
+             path.c_str(), why.c_str(), path.c_str());
+  }
+
+  // The ROS master's run (roslaunch sets /run_id when it starts the master): a respawned node,
+  // or one restarted on its own against the same master, has the same; a new launch of the
+  // whole system has another, and must not resume the last run's checkpoint.
+  std::string runId() const {
+    std::string run_id;
+    nh_.getParam("/run_id", run_id);
+    return run_id;
+  }
+
+  bool loadCheckpoint(const std::filesystem::path& path) {
+    checkpoint::Sections sections;
+    try {
+      sections = checkpoint::readCheckpoint(path.string());
+      const auto run = sections.find("run");
+      const std::string saved_run(run == sections.end() ? "" : std::string(run->second.begin(), run->second.end()));
+      if (saved_run != runId()) {
+        moveAside(path, "it is of another run: /run_id " + saved_run + ", now " + runId());
+        return false;
+      }
+      const auto station = sections.find("station");
+      if (station == sections.end()) throw InputError(path.string() + ": no station section");
+      bytes::Reader in(station->second, path.string() + " [station]");
+      station_->loadState(in);  // changes nothing when it throws
+    } catch (const InputError& e) {
+      ROS_ERROR("base_station: checkpoint unusable: %s", e.what());
+      moveAside(path, "unusable");
+      return false;
+    }
+    // The rest is each on its own: a part that fails starts fresh, the others resume.
+    const auto load = [&](const std::string& name, const auto& apply) {
+      const auto section = sections.find(name);
+      if (section == sections.end()) {
+        ROS_WARN("base_station: %s has no %s: it starts fresh", path.c_str(), name.c_str());
+        return;
+      }
+      try {
+        bytes::Reader in(section->second, path.string() + " [" + name + "]");
+        apply(in);
+      } catch (const InputError& e) {
+        ROS_ERROR("base_station: %s: it starts fresh", e.what());
+      }
+    };
+    load("node", [this](bytes::Reader& in) { loadNodeState(in); });
+    for (auto& [robot, localizer] : localizers_) {
+      load("localizer/" + robot, [&localizer = localizer](bytes::Reader& in) { localizer->loadState(in); });
+    }
+    for (auto& [robot, receiver] : link_receivers_) {
+      load("link/" + robot, [&receiver = receiver](bytes::Reader& in) { receiver->loadState(in); });
+      station_->setLinkFigures(robot, receiver->figures());
+    }
+    return true;
+  }
+
+  void writeCheckpoint() {
+    const auto start = std::chrono::steady_clock::now();
+    checkpoint::Sections sections;
+    const auto add = [&sections](const std::string& name, const auto& save) {
+      bytes::Writer out;
+      save(out);
+      sections[name] = std::move(out.data());
+    };
+    const std::string run_id = runId();
+    sections["run"] = checkpoint::Bytes(run_id.begin(), run_id.end());
+    add("station", [this](bytes::Writer& out) { station_->saveState(out); });
+    add("node", [this](bytes::Writer& out) { saveNodeState(out); });
+    for (const auto& [robot, localizer] : localizers_) {
+      add("localizer/" + robot, [&localizer = localizer](bytes::Writer& out) { localizer->saveState(out); });
+    }
+    for (const auto& [robot, receiver] : link_receivers_) {
+      add("link/" + robot, [&receiver = receiver](bytes::Writer& out) { receiver->saveState(out); });
+    }
+    try {
+      checkpoint::writeCheckpoint(checkpointPath().string(), sections);
+    } catch (const InputError& e) {
+      ROS_ERROR_THROTTLE(30.0, "base_station: %s; the journal keeps what came since the last "
+                         "checkpoint", e.what());
+      return;
+    }
+    journal_.clear();
+    station_->addTimings("base_station_checkpoint",
+                         {std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - start).count()});
+  }
+
+  void removeCheckpoint() {
+    if (config_.checkpoint.dir.empty()) return;
+    std::error_code error;
+    std::filesystem::remove(checkpointPath(), error);
+    std::filesystem::remove(journalPath(), error);
+    std::filesystem::remove(config_.checkpoint.dir, error);  // when empty
+  }
+
+  static void writeTime(bytes::Writer& out, const ros::Time& t) {
+    out.u32(t.sec);
+    out.u32(t.nsec);
+  }
+  static ros::Time readTime(bytes::Reader& in) {
+    const std::uint32_t sec = in.u32();
+    const std::uint32_t nsec = in.u32();
+    if (nsec >= 1000000000u) in.fail("a time with nsec >= 1e9");
+    return ros::Time(sec, nsec);
+  }
+
+  void saveNodeState(bytes::Writer& out) const {
+    out.raw(kNodeStateMagic, 4);
+    out.u32(kNodeStateFormat);
+    out.f64(wallTimeS());
+    writeTime(out, last_sim_stamp_);
+    out.u8(last_merge_stamp_.has_value());
+    writeTime(out, last_merge_stamp_.value_or(ros::Time()));
+    out.u8(last_ack_stamp_.has_value());
+    writeTime(out, last_ack_stamp_.value_or(ros::Time()));
+    out.u64(robot_state_.size());
+    for (const auto& [robot, state] : robot_state_) {
+      out.str(robot);
+      writeTime(out, state.last_grid_stamp);
+      writeTime(out, state.last_pose_stamp);
+      out.u8(state.has_pose);
+      out.u64(state.initial_pose.size());
+      out.raw(state.initial_pose.data(), state.initial_pose.size());
+    }
+    out.u64(goals_sent_.size());
+    for (const auto& [follower, count] : goals_sent_) {
+      out.str(follower);
+      out.i32(count);
+    }
+    out.u64(relayed_goals_.size());
+    for (const auto& [leader, stamp_ns] : relayed_goals_) {
+      out.str(leader);
+      out.u64(stamp_ns);
+    }
+    out.u64(pending_goals_.size());
+    for (const auto& [leader, goal] : pending_goals_) {
+      out.str(leader);
+      const std::vector<std::uint8_t> bytes = ros_bytes::serialize(goal);
+      out.u32(static_cast<std::uint32_t>(bytes.size()));
+      out.raw(bytes.data(), bytes.size());
+    }
+  }
+
+  // All or nothing: read into locals, then assign.
+  void loadNodeState(bytes::Reader& in) {
+    in.expectMagic(kNodeStateMagic, "base station node state");
+    if (const std::uint32_t format = in.u32(); format != kNodeStateFormat) {
+      in.fail("node state format " + std::to_string(format) + ", this build reads " +
+              std::to_string(kNodeStateFormat));
+    }
+    const auto count = [&in](std::size_t item_bytes) { return bytes::readCount(in, item_bytes, "entries"); };
+    const double wall_time_s = in.f64();
+    const ros::Time last_sim_stamp = readTime(in);
+    std::optional<ros::Time> last_merge_stamp, last_ack_stamp;
+    for (std::optional<ros::Time>* stamp : {&last_merge_stamp, &last_ack_stamp}) {
+      const bool has = in.u8() != 0;
+      const ros::Time t = readTime(in);
+      if (has) *stamp = t;
+    }
+    std::map<std::string, RobotState> robot_state;
+    for (std::size_t i = count(29); i > 0; --i) {
+      const std::string robot = in.str(256);
+      if (robot_state_.count(robot) == 0) in.fail("robot " + robot + " is not in robots");
+      RobotState& state = robot_state[robot];
+      state.last_grid_stamp = readTime(in);
+      state.last_pose_stamp = readTime(in);
+      state.has_pose = in.u8() != 0;
+      const std::uint64_t size = in.u64();
+      const std::uint8_t* bytes = in.raw(size);
+      state.initial_pose.assign(bytes, bytes + size);
+    }
+    std::map<std::string, int> goals_sent;
+    for (std::size_t i = count(8); i > 0; --i) {
+      const std::string follower = in.str(256);
+      goals_sent[follower] = in.i32();
+    }
+    std::set<std::pair<std::string, std::uint64_t>> relayed;
+    for (std::size_t i = count(12); i > 0; --i) {
+      std::string leader = in.str(256);
+      relayed.insert({std::move(leader), in.u64()});
+    }
+    std::vector<std::pair<std::string, geometry_msgs::PoseStamped>> pending;
+    for (std::size_t i = count(8); i > 0; --i) {
+      std::string leader = in.str(256);
+      const std::uint32_t size = in.u32();
+      const std::uint8_t* bytes = in.raw(size);
+      geometry_msgs::PoseStamped goal;
+      try {
+        goal = ros_bytes::deserialize<geometry_msgs::PoseStamped>(bytes, size, "a pending ramp goal");
+      } catch (const InputError& e) {
+        in.fail(e.what());
+      }
+      pending.emplace_back(std::move(leader), goal);
+    }
+    wall_time_before_s_ = wall_time_s;
+    start_ = std::chrono::steady_clock::now();
+    last_sim_stamp_ = last_sim_stamp;
+    last_merge_stamp_ = last_merge_stamp;
+    last_ack_stamp_ = last_ack_stamp;
+    for (auto& [robot, state] : robot_state) {
+      RobotState& kept = robot_state_.at(robot);  // its subscriber stays
+      kept.last_grid_stamp = state.last_grid_stamp;
+      kept.last_pose_stamp = state.last_pose_stamp;
+      kept.has_pose = state.has_pose;
+      kept.initial_pose = std::move(state.initial_pose);
+    }
+    for (const auto& [follower, sent] : goals_sent) {
+      if (goals_sent_.count(follower) != 0) goals_sent_[follower] = sent;
+    }
+    relayed_goals_ = std::move(relayed);
+    pending_goals_ = std::move(pending);
+  }
+
+  static constexpr char kNodeStateMagic[4] = {'M', 'L', 'B', 'N'};
+  static constexpr std::uint32_t kNodeStateFormat = 1;
+
   bool exportRun(const char* reason) {
     RunInfo info;
     info.world = config_.world;
     info.leaders = config_.leaders;
     if (config_.seed >= 0) info.seed = static_cast<std::uint32_t>(config_.seed);
     if (!last_sim_stamp_.isZero()) info.sim_time_s = last_sim_stamp_.toSec();
-    info.wall_time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    info.wall_time_s = wallTimeS();
     try {
       station_->exportRun(config_.output_dir, info);
       exported_ = true;
       ROS_INFO("base_station: run exported to %s (%s)", config_.output_dir.c_str(), reason);
+      if (sim_done_) {
+        std_msgs::String done;
+        done.data = config_.output_dir;
+        run_exported_pub_.publish(done);
+      }
       return true;
     } catch (const std::exception& e) {
       ROS_ERROR("base_station: export to %s failed: %s", config_.output_dir.c_str(), e.what());
@@ -498,6 +826,7 @@ class BaseStationNode {
   }
 
   ros::NodeHandle nh_;
+  ros_journal::InputJournal journal_;  // before every subscriber that writes to it
   ros::NodeHandle private_nh_;
   BaseStationNodeConfig config_;
   std::optional<BaseStation> station_;
@@ -524,7 +853,11 @@ class BaseStationNode {
   ros::WallTimer merge_timer_;
   ros::WallTimer ready_timer_;
   ros::Publisher ack_pub_;
+  ros::Publisher run_exported_pub_;
   std::optional<ros::Time> last_ack_stamp_;
+  std::optional<ros::Time> last_checkpoint_stamp_;
+  double wall_time_before_s_ = 0.0;  // of the runs of this node before a restart
+  std::set<std::pair<std::string, std::uint64_t>> relayed_goals_;  // (leader, stamp in ns)
   std::optional<ros::Time> last_merge_stamp_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   tf2_ros::Buffer tf_buffer_;

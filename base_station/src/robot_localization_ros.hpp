@@ -7,6 +7,7 @@
 #include "multilevel_mapping/base_station/node_config.hpp"
 #include "multilevel_mapping/base_station/scan_observation.hpp"
 #include "multilevel_mapping/follower/scan_sync.hpp"
+#include "multilevel_mapping/ros/input_journal.hpp"
 
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/Odometry.h>
@@ -29,12 +30,13 @@ class RobotLocalizationRos {
   /// Subscribes /<robot>/{scan, odom, imu, initialpose}, advertises /<robot>/mcl/{pose,
   /// particles, level} and the service /<robot>/global_localization. Each localized pose is
   /// handed to `station` (for the report) and timed as module `base_station_localization`; the
-  /// bytes of the sensor messages count as sent by the robot.
+  /// bytes of the sensor messages count as sent by the robot. The four inputs go through
+  /// `journal`, which must outlive this.
   RobotLocalizationRos(ros::NodeHandle& nh, const std::string& robot,
                        const BaseStationNodeConfig& config, const LevelLayout& layout,
                        BaseStation& station, tf2_ros::Buffer& tf_buffer,
                        tf2_ros::TransformBroadcaster& tf_broadcaster,
-                       std::function<void()> on_consumed);
+                       std::function<void()> on_consumed, ros_journal::InputJournal& journal);
 
   /// The merged maps, after each merge: matched to the file layout's levels by height (without
   /// one, each merged level is its own, and a layout from a robot's ramps names them by the
@@ -47,6 +49,12 @@ class RobotLocalizationRos {
   /// The stamp of the newest scan consumed (localized, or skipped with a warning).
   std::optional<ros::Time> lastConsumedStamp() const { return last_consumed_; }
   bool scanConnected() const { return scan_sub_.getNumPublishers() > 0; }
+
+  /// The filter, its odometry integration and a start pose still waiting for its map, for the
+  /// base station's checkpoint (the maps come from the merge, the lidar mount from tf).
+  void saveState(bytes::Writer& out) const;
+  /// Restores saveState's bytes; throws InputError, changing nothing, when they are bad.
+  void loadState(bytes::Reader& in);
 
  private:
   void onScan(const sensor_msgs::LaserScan::ConstPtr& msg);

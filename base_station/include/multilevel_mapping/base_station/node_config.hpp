@@ -31,6 +31,19 @@ struct LocalizationNodeConfig {
   RobotLocalizerConfig localizer;  ///< section `localizer`
 };
 
+/// Checkpoints, so that a base station killed mid-run (and restarted, e.g. by roslaunch's
+/// respawn) resumes with what it had gathered.
+struct CheckpointConfig {
+  /// Folder for base_station.ckpt and inputs.journal ("": no checkpoints).
+  std::string dir;
+  /// Sim (or ROS) time between checkpoints [s], each at the first merge after it.
+  double period_s = 10.0;
+  /// At start, resume from the checkpoint in `dir` if one is there and at most max_age_s old
+  /// (wall time); else it is moved aside and the run starts empty.
+  bool resume = true;
+  double max_age_s = 120.0;  ///< [s]
+};
+
 struct BaseStationNodeConfig {
   std::vector<std::string> robots{"follower"};  ///< robot namespaces to listen to
   /// Robots of `robots` in the paper's leader role, for the report's paper_tables.
@@ -50,6 +63,7 @@ struct BaseStationNodeConfig {
   bool finish_on_sim_done = true;     ///< export when /sim/status says done
   bool exit_when_done = false;        ///< shut down after that export
   double final_data_timeout_s = 15.0; ///< wall time to wait for the robots' last grids [s]
+  CheckpointConfig checkpoint;        ///< section `checkpoint`
   BaseStationConfig core;             ///< section `merger`
   LocalizationNodeConfig localization;  ///< section `localization`
 };
