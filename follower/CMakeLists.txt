@@ -5,6 +5,7 @@ add_library(mlm_follower_core
   src/scan_matcher.cpp
   src/grid_mapping.cpp
   src/follower_mapper.cpp
+  src/follower_state.cpp
   src/node_config.cpp)
 target_include_directories(mlm_follower_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_follower_core PUBLIC mlm_common mlm_link mlm_scan_filter mlm_navigation)

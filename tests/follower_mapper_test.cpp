@@ -221,5 +221,71 @@ TEST(FollowerMapper, ConfigRejectsUnknownKeysAndBadValues) {
   EXPECT_TRUE(test::has(error, "f.yaml: resolution_m: must be positive")) << error;
 }
 
+// A drive through the room with turns and odometry that drifts, then up a ramp: scan i.
+SyncedScan driveScan(int i) {
+  const double t = 0.1 * i;
+  if (i < 40) {
+    const double x = 0.04 * i, yaw = 0.01 * i;
+    return roomScan(t, makePose2(1.02 * x, 0.0, 1.03 * yaw), Attitude{0.0, 0.0, yaw}, Vector2(x, 0.0), yaw);
+  }
+  const double pitch_up = -10.0 * M_PI / 180.0;  // on the ramp: tilted scans, odometry only
+  return roomScan(t, makePose2(1.6 + 0.05 * (i - 40), 0.0, 0.4), Attitude{0.0, pitch_up, 0.4},
+                  Vector2(1.6, 0.0), 0.4);
+}
+
+void expectSameMapper(const FollowerMapper& a, const FollowerMapper& b, int scan) {
+  EXPECT_TRUE(a.pose().matrix() == b.pose().matrix()) << "after scan " << scan;
+  EXPECT_EQ(a.level(), b.level()) << scan;
+  ASSERT_EQ(a.grids().size(), b.grids().size()) << scan;
+  for (const auto& [level, grid] : a.grids()) EXPECT_EQ(grid.cells(), b.grids().at(level).cells()) << scan;
+  ASSERT_EQ(a.pointMaps().size(), b.pointMaps().size()) << scan;
+  for (const auto& [level, map] : a.pointMaps()) {
+    EXPECT_EQ(map.size(), b.pointMaps().at(level).size()) << scan;
+  }
+}
+
+TEST(FollowerMapperState, ARestoredMapperMapsTheNextScansBitForBit) {
+  // Saved mid-room (scan matching, gyro, drift) and on the ramp (the ramp's own map, settling).
+  for (const int saved_after : {25, 45}) {
+    FollowerMapper live(testConfig());
+    for (int i = 0; i < saved_after; ++i) live.processScan(driveScan(i));
+    bytes::Writer out;
+    live.saveState(out);
+    FollowerMapper restored(testConfig());
+    bytes::Reader in(out.data(), "follower state");
+    restored.loadState(in);
+    expectSameMapper(live, restored, saved_after);
+    for (int i = saved_after; i < 60; ++i) {
+      const ScanResult a = live.processScan(driveScan(i));
+      const ScanResult b = restored.processScan(driveScan(i));
+      EXPECT_EQ(a.matched, b.matched) << i;
+      EXPECT_EQ(a.points_added, b.points_added) << i;
+      expectSameMapper(live, restored, i);
+    }
+  }
+}
+
+TEST(FollowerMapperState, ACutStateIsAnInputErrorAndChangesNothing) {
+  FollowerMapper saved(testConfig());
+  for (int i = 0; i < 30; ++i) saved.processScan(driveScan(i));
+  bytes::Writer out;
+  saved.saveState(out);
+  FollowerMapper other(testConfig());
+  for (int i = 0; i < 10; ++i) other.processScan(driveScan(i));
+  const Pose3 pose = other.pose();
+  const std::vector<float> cells = other.grids().at(0).cells();
+  for (std::size_t cut = 0; cut < out.data().size(); cut += 97) {
+    bytes::Reader in(out.data().data(), cut, "follower state");
+    const std::string error = test::inputErrorOf([&] { other.loadState(in); });
+    EXPECT_TRUE(test::has(error, "follower state: byte ")) << cut << ": " << error;
+  }
+  std::vector<std::uint8_t> foreign = out.data();
+  foreign[0] = 'X';
+  bytes::Reader in(foreign, "follower state");
+  EXPECT_TRUE(test::has(test::inputErrorOf([&] { other.loadState(in); }), "follower mapper state"));
+  EXPECT_TRUE(other.pose().matrix() == pose.matrix());
+  EXPECT_EQ(other.grids().at(0).cells(), cells);
+}
+
 }  // namespace
 }  // namespace mlm::follower

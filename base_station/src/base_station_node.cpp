@@ -10,7 +10,7 @@
 #include "multilevel_mapping/base_station/node_config.hpp"
 #include "multilevel_mapping/common/checkpoint_file.hpp"
 #include "multilevel_mapping/common/errors.hpp"
-#include "multilevel_mapping/common/pose_bytes.hpp"
+#include "multilevel_mapping/common/state_bytes.hpp"
 #include "multilevel_mapping/ros/input_journal.hpp"
 #include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/message_bytes.hpp"

@@ -5,7 +5,7 @@
 // maps and figures.
 #include "multilevel_mapping/base_station/base_station.hpp"
 
-#include "multilevel_mapping/common/pose_bytes.hpp"
+#include "multilevel_mapping/common/state_bytes.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -46,33 +46,6 @@ std::vector<double> readDoubles(bytes::Reader& in) {
   std::vector<double> values(bytes::readCount(in, 8, "values"));
   for (double& v : values) v = in.f64();
   return values;
-}
-
-void writeGrid(bytes::Writer& out, const OccupancyGrid& grid) {
-  out.f64(grid.resolution());
-  out.i32(grid.width());
-  out.i32(grid.height());
-  bytes::writePose(out, grid.origin());
-  out.i32(grid.level());
-  out.f64(grid.levelHeight());
-  out.raw(grid.cells().data(), grid.cells().size() * sizeof(float));
-}
-
-OccupancyGrid readGrid(bytes::Reader& in) {
-  const double resolution = in.f64();
-  if (!(resolution > 0.0) || !std::isfinite(resolution)) in.fail("a grid resolution is not positive");
-  const std::int32_t width = in.i32();
-  const std::int32_t height = in.i32();
-  if (width < 0 || height < 0) in.fail("a grid size is negative");
-  const Pose2 origin = bytes::readPose<Pose2>(in, "a pose");
-  const LevelId level = in.i32();
-  const double level_height = bytes::readFinite(in, "a level height");
-  const std::uint64_t cells = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
-  if (cells > in.left() / sizeof(float)) in.fail("a grid's cells are cut short");
-  OccupancyGrid grid(resolution, width, height, origin, level, level_height);
-  const std::uint8_t* raw = in.raw(cells * sizeof(float));
-  std::memcpy(grid.cells().data(), raw, cells * sizeof(float));
-  return grid;
 }
 
 void writeAlignment(bytes::Writer& out, const RobotAlignment& a) {
@@ -141,7 +114,7 @@ void BaseStation::saveState(bytes::Writer& out) const {
     out.u64(robot.grids.size());
     for (const auto& [level, grid] : robot.grids) {
       out.i32(level);
-      writeGrid(out, grid);
+      bytes::writeGrid(out, grid);
     }
     out.u64(robot.start_grid_version);
     out.u8(robot.alignment.has_value());
@@ -183,7 +156,7 @@ void BaseStation::loadState(bytes::Reader& in) {
     robot.start_known = in.u8() != 0;
     for (std::size_t g = bytes::readCount(in, 80, "grids"); g > 0; --g) {
       const LevelId level = in.i32();
-      robot.grids[level] = readGrid(in);
+      robot.grids[level] = bytes::readGrid(in);
     }
     robot.start_grid_version = in.u64();
     if (in.u8() != 0) robot.alignment = readAlignment(in);

@@ -1,7 +1,7 @@
 // MonteCarloLocalizer's checkpoint: saveState and loadState.
 #include "multilevel_mapping/base_station/monte_carlo_localizer.hpp"
 
-#include "multilevel_mapping/common/pose_bytes.hpp"
+#include "multilevel_mapping/common/state_bytes.hpp"
 
 #include <algorithm>
 #include <sstream>

@@ -2,7 +2,7 @@
 
 #include "multilevel_mapping/base_station/scan_observation.hpp"
 #include "multilevel_mapping/common/errors.hpp"
-#include "multilevel_mapping/common/pose_bytes.hpp"
+#include "multilevel_mapping/common/state_bytes.hpp"
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
@@ -284,92 +284,14 @@ namespace {
 constexpr char kStateMagic[4] = {'M', 'L', 'R', 'L'};
 constexpr std::uint32_t kStateFormat = 1;
 
-void writeAttitude(bytes::Writer& out, const follower::Attitude& attitude) {
-  out.f64(attitude.roll_rad);
-  out.f64(attitude.pitch_rad);
-  out.u8(attitude.gyro_yaw_rad.has_value());
-  out.f64(attitude.gyro_yaw_rad.value_or(0.0));
-}
-
-follower::Attitude readAttitude(bytes::Reader& in) {
-  follower::Attitude attitude;
-  attitude.roll_rad = in.f64();
-  attitude.pitch_rad = in.f64();
-  const bool has_gyro = bytes::readFlag(in, "has a gyro yaw");
-  const double gyro = in.f64();
-  if (has_gyro) attitude.gyro_yaw_rad = gyro;
-  return attitude;
-}
-
-// The samples and scans waiting to be matched: without them the first scan after a restart
-// would find no odometry before its stamp.
-void writeSyncState(bytes::Writer& out, const follower::ScanSynchronizer::State& sync) {
-  out.u64(sync.odometry.size());
-  for (const auto& sample : sync.odometry) {
-    out.f64(sample.stamp_s);
-    bytes::writePose(out, sample.T_odom_base);
-  }
-  out.u64(sync.attitude.size());
-  for (const auto& sample : sync.attitude) {
-    out.f64(sample.stamp_s);
-    writeAttitude(out, sample.attitude);
-  }
-  out.u64(sync.scans.size());
-  for (const follower::Scan& scan : sync.scans) {
-    out.f64(scan.stamp_s);
-    out.f64(scan.angle_min_rad);
-    out.f64(scan.angle_increment_rad);
-    out.f64(scan.range_min_m);
-    out.f64(scan.range_max_m);
-    out.u64(scan.ranges_m.size());
-    out.raw(scan.ranges_m.data(), scan.ranges_m.size() * sizeof(float));
-  }
-  out.u64(sync.dropped_scans);
-  out.u64(sync.dropped_without_odometry);
-  out.u64(sync.dropped_without_attitude);
-}
-
-follower::ScanSynchronizer::State readSyncState(bytes::Reader& in) {
-  follower::ScanSynchronizer::State sync;
-  for (std::uint64_t i = bytes::readCount(in, 56, "odometry samples"); i > 0; --i) {
-    const double stamp_s = in.f64();
-    sync.odometry.push_back({stamp_s, bytes::readPose<Pose2>(in, "an odometry sample")});
-  }
-  for (std::uint64_t i = bytes::readCount(in, 33, "attitude samples"); i > 0; --i) {
-    const double stamp_s = in.f64();
-    sync.attitude.push_back({stamp_s, readAttitude(in)});
-  }
-  for (std::uint64_t i = bytes::readCount(in, 48, "scans"); i > 0; --i) {
-    follower::Scan scan;
-    scan.stamp_s = in.f64();
-    scan.angle_min_rad = in.f64();
-    scan.angle_increment_rad = in.f64();
-    scan.range_min_m = in.f64();
-    scan.range_max_m = in.f64();
-    const std::uint64_t ranges = bytes::readCount(in, sizeof(float), "ranges");
-    scan.ranges_m.resize(ranges);
-    std::memcpy(scan.ranges_m.data(), in.raw(ranges * sizeof(float)), ranges * sizeof(float));
-    sync.scans.push_back(std::move(scan));
-  }
-  sync.dropped_scans = in.u64();
-  sync.dropped_without_odometry = in.u64();
-  sync.dropped_without_attitude = in.u64();
-  return sync;
-}
-
 }  // namespace
 
 void RobotLocalizationRos::saveState(bytes::Writer& out) const {
   out.raw(kStateMagic, 4);
   out.u32(kStateFormat);
-  const HorizontalOdometry::State odometry = horizontal_odometry_.state();
-  bytes::writeOptionalPose(out, odometry.last_raw);
-  bytes::writePose(out, odometry.horizontal);
-  const follower::GyroYawIntegrator::State gyro = gyro_yaw_.state();
-  out.u8(gyro.last_stamp_s.has_value());
-  out.f64(gyro.last_stamp_s.value_or(0.0));
-  out.f64(gyro.yaw_rad);
-  writeSyncState(out, sync_.state());
+  horizontal_odometry_.saveState(out);
+  gyro_yaw_.saveState(out);
+  sync_.saveState(out);
   bytes::writeOptionalPose(out, start_pose_);
   // The mount too: looking it up again in tf would wait for a simulator that waits for us.
   bytes::writeOptionalPose(out, T_base_lidar_);
@@ -382,21 +304,19 @@ void RobotLocalizationRos::loadState(bytes::Reader& in) {
     in.fail("localization state format " + std::to_string(format) + ", this build reads " +
             std::to_string(kStateFormat));
   }
-  HorizontalOdometry::State odometry;
-  odometry.last_raw = bytes::readOptionalPose<Pose2>(in, "the last odometry pose");
-  odometry.horizontal = bytes::readPose<Pose2>(in, "the horizontal odometry pose");
-  follower::GyroYawIntegrator::State gyro;
-  const bool has_stamp = in.u8() != 0;
-  const double stamp_s = in.f64();
-  if (has_stamp) gyro.last_stamp_s = stamp_s;
-  gyro.yaw_rad = in.f64();
-  follower::ScanSynchronizer::State sync = readSyncState(in);
+  // Into copies, so that bad bytes change nothing.
+  HorizontalOdometry odometry;
+  odometry.loadState(in);
+  follower::GyroYawIntegrator gyro;
+  gyro.loadState(in);
+  follower::ScanSynchronizer sync = sync_;
+  sync.loadState(in);
   const std::optional<Pose3> start_pose = bytes::readOptionalPose<Pose3>(in, "the start pose");
   const std::optional<Pose3> T_base_lidar = bytes::readOptionalPose<Pose3>(in, "the lidar mount");
   localizer_.loadState(in);  // last: it throws before changing anything, and nothing above did
-  horizontal_odometry_.restore(odometry);
-  gyro_yaw_.restore(gyro);
-  sync_.restore(std::move(sync));
+  horizontal_odometry_ = odometry;
+  gyro_yaw_ = gyro;
+  sync_ = std::move(sync);
   start_pose_ = start_pose;
   if (T_base_lidar) T_base_lidar_ = T_base_lidar;
   layout_ = localizer_.filter().layout();

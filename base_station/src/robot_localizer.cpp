@@ -1,6 +1,6 @@
 #include "multilevel_mapping/base_station/robot_localizer.hpp"
 
-#include "multilevel_mapping/common/pose_bytes.hpp"
+#include "multilevel_mapping/common/state_bytes.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,6 @@
 #include "multilevel_mapping/base_station/scan_observation.hpp"
 
+#include "multilevel_mapping/common/state_bytes.hpp"
 #include "multilevel_mapping/follower/scan_matcher.hpp"
 
 #include <cmath>
@@ -35,6 +36,18 @@ Pose2 HorizontalOdometry::update(const Pose2& T_odom_base, double pitch_rad) {
   }
   last_raw_ = T_odom_base;
   return horizontal_;
+}
+
+void HorizontalOdometry::saveState(bytes::Writer& out) const {
+  bytes::writeOptionalPose(out, last_raw_);
+  bytes::writePose(out, horizontal_);
+}
+
+void HorizontalOdometry::loadState(bytes::Reader& in) {
+  std::optional<Pose2> last_raw = bytes::readOptionalPose<Pose2>(in, "the last odometry pose");
+  const Pose2 horizontal = bytes::readPose<Pose2>(in, "the horizontal odometry pose");
+  last_raw_ = last_raw;
+  horizontal_ = horizontal;
 }
 
 }  // namespace mlm::base_station

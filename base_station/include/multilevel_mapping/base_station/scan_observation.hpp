@@ -34,16 +34,10 @@ class HorizontalOdometry {
   /// the first call returns the raw pose itself.
   Pose2 update(const Pose2& T_odom_base, double pitch_rad);
 
-  /// What it integrated so far, for a checkpoint: restored, it goes on where it was.
-  struct State {
-    std::optional<Pose2> last_raw;
-    Pose2 horizontal = Pose2::Identity();
-  };
-  State state() const { return {last_raw_, horizontal_}; }
-  void restore(const State& state) {
-    last_raw_ = state.last_raw;
-    horizontal_ = state.horizontal;
-  }
+  /// What it integrated so far, for a checkpoint: loaded, it goes on where it was. loadState
+  /// throws InputError (changing nothing) when the bytes are cut short or not finite.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
 
  private:
   std::optional<Pose2> last_raw_;

@@ -115,6 +115,15 @@ class FollowerMapper {
   const std::map<LevelId, PointMap2d>& pointMaps() const { return point_maps_; }
   const FollowerMapperConfig& config() const { return config_; }
 
+  /// Everything the next scans depend on but the config: the pose, the odometry and attitude of
+  /// the last scan, each level's grid and point map, the ramp's map, the tracking state. For a
+  /// checkpoint: a mapper with the same config that loads it maps the next scans bit for bit as
+  /// this one would.
+  void saveState(bytes::Writer& out) const;
+  /// Throws InputError naming the reader's source and offset when the state is cut short, of
+  /// another format or inconsistent; the mapper is then unchanged.
+  void loadState(bytes::Reader& in);
+
  private:
   void predict(const SyncedScan& input);
   Pose2 integrateOdometry(const SyncedScan& input);

@@ -2,6 +2,7 @@
 // a voxel hash for nearest-neighbour queries. ROS-free.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
 #include <cstdint>
@@ -50,6 +51,12 @@ class PointMap2d {
   std::size_t size() const { return points_.size(); }
   bool empty() const { return points_.empty(); }
   double voxelSize() const { return voxel_size_m_; }
+
+  /// The points and their buckets, for a checkpoint: loaded, queries answer as they did.
+  void saveState(bytes::Writer& out) const;
+  /// Throws InputError naming the reader's source and offset when the bytes are not a point map
+  /// (cut short, a voxel size that is not positive, a bucket holding a point that is not there).
+  static PointMap2d loadState(bytes::Reader& in);
 
  private:
   using Key = std::uint64_t;

@@ -1,6 +1,7 @@
 // Pairs each 2D scan with the wheel odometry and the IMU attitude at its stamp. ROS-free.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
 #include <deque>
@@ -28,6 +29,8 @@ struct Attitude {
   double pitch_rad = 0.0;
   std::optional<double> gyro_yaw_rad;
 };
+void writeAttitude(bytes::Writer& out, const Attitude& attitude);
+Attitude readAttitude(bytes::Reader& in);
 
 /// What is wrong with a scan's shape, if anything: a zero or non-finite angle increment, or a
 /// number of ranges that differs from what angle_min, angle_max and angle_increment announce by
@@ -45,16 +48,10 @@ class GyroYawIntegrator {
   double add(double stamp_s, const Vector3& angular_velocity_in_base_radps, double roll_rad,
              double pitch_rad);
 
-  /// What it integrated so far, for a checkpoint: restored, it goes on where it was.
-  struct State {
-    std::optional<double> last_stamp_s;
-    double yaw_rad = 0.0;
-  };
-  State state() const { return {last_stamp_s_, yaw_rad_}; }
-  void restore(const State& state) {
-    last_stamp_s_ = state.last_stamp_s;
-    yaw_rad_ = state.yaw_rad;
-  }
+  /// What it integrated so far, for a checkpoint: loaded, it goes on where it was. loadState
+  /// throws InputError (changing nothing) when the bytes are cut short or not finite.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
 
  private:
   std::optional<double> last_stamp_s_;
@@ -91,6 +88,12 @@ class ScanSynchronizer {
   std::size_t droppedWithoutOdometry() const { return dropped_without_odometry_; }
   std::size_t droppedWithoutAttitude() const { return dropped_without_attitude_; }
 
+  /// The samples and scans waiting to be matched and the counts, for a checkpoint: loaded, it
+  /// goes on where it was. loadState throws InputError (changing nothing) on bad bytes.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
+
+ private:
   struct OdomSample {
     double stamp_s;
     Pose2 T_odom_base;
@@ -99,29 +102,6 @@ class ScanSynchronizer {
     double stamp_s;
     Attitude attitude;
   };
-  /// What it holds and counted, for a checkpoint: restored, it goes on where it was.
-  struct State {
-    std::deque<OdomSample> odometry;
-    std::deque<AttitudeSample> attitude;
-    std::deque<Scan> scans;
-    std::size_t dropped_scans = 0;
-    std::size_t dropped_without_odometry = 0;
-    std::size_t dropped_without_attitude = 0;
-  };
-  State state() const {
-    return {odometry_, attitude_, scans_, dropped_scans_, dropped_without_odometry_,
-            dropped_without_attitude_};
-  }
-  void restore(State state) {
-    odometry_ = std::move(state.odometry);
-    attitude_ = std::move(state.attitude);
-    scans_ = std::move(state.scans);
-    dropped_scans_ = state.dropped_scans;
-    dropped_without_odometry_ = state.dropped_without_odometry;
-    dropped_without_attitude_ = state.dropped_without_attitude;
-  }
-
- private:
   std::optional<Pose2> odometryAt(double stamp_s) const;
   std::optional<Attitude> attitudeAt(double stamp_s) const;
   void trim(double oldest_needed_s);

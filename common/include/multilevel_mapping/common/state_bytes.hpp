@@ -1,13 +1,16 @@
-// Poses, flags and counts in the byte format of byte_io.hpp, for the checkpoints' states: each
-// reader throws InputError (naming the reader's source, the byte offset and `what`) on a value
-// that is not finite, a flag that is not 0 or 1, or a count the bytes left cannot hold.
+// Poses, grids, flags and counts in the byte format of byte_io.hpp, for the checkpoints'
+// states: each reader throws InputError (naming the reader's source, the byte offset and `what`)
+// on a value that is not finite, a flag that is not 0 or 1, or a count the bytes left cannot
+// hold.
 #pragma once
 
 #include "multilevel_mapping/common/byte_io.hpp"
+#include "multilevel_mapping/common/occupancy_grid.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <optional>
 #include <string>
 
@@ -64,6 +67,34 @@ template <typename Pose>
 std::optional<Pose> readOptionalPose(Reader& in, const std::string& what) {
   if (!readFlag(in, "has " + what)) return std::nullopt;
   return readPose<Pose>(in, what);
+}
+
+/// The grid whole: resolution, size, origin, level, floor height and the log-odds of every cell.
+inline void writeGrid(Writer& out, const OccupancyGrid& grid) {
+  out.f64(grid.resolution());
+  out.i32(grid.width());
+  out.i32(grid.height());
+  writePose(out, grid.origin());
+  out.i32(grid.level());
+  out.f64(grid.levelHeight());
+  out.raw(grid.cells().data(), grid.cells().size() * sizeof(float));
+}
+
+inline OccupancyGrid readGrid(Reader& in) {
+  const double resolution = in.f64();
+  if (!(resolution > 0.0) || !std::isfinite(resolution)) in.fail("a grid resolution is not positive");
+  const std::int32_t width = in.i32();
+  const std::int32_t height = in.i32();
+  if (width < 0 || height < 0) in.fail("a grid size is negative");
+  const Pose2 origin = readPose<Pose2>(in, "a grid origin");
+  const LevelId level = in.i32();
+  const double level_height = readFinite(in, "a level height");
+  const std::uint64_t cells = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
+  if (cells > in.left() / sizeof(float)) in.fail("a grid's cells are cut short");
+  OccupancyGrid grid(resolution, width, height, origin, level, level_height);
+  const std::uint8_t* raw = in.raw(cells * sizeof(float));
+  std::memcpy(grid.cells().data(), raw, cells * sizeof(float));
+  return grid;
 }
 
 }  // namespace mlm::bytes
