@@ -693,8 +693,7 @@ class BaseStationNode {
   }
 
   void saveNodeState(bytes::Writer& out) const {
-    out.raw(kNodeStateMagic, 4);
-    out.u32(kNodeStateFormat);
+    out.header(kNodeStateMagic, kNodeStateFormat);
     out.f64(wallTimeS());
     writeTime(out, last_sim_stamp_);
     out.u8(last_merge_stamp_.has_value());
@@ -731,11 +730,7 @@ class BaseStationNode {
 
   // All or nothing: read into locals, then assign.
   void loadNodeState(bytes::Reader& in) {
-    in.expectMagic(kNodeStateMagic, "base station node state");
-    if (const std::uint32_t format = in.u32(); format != kNodeStateFormat) {
-      in.fail("node state format " + std::to_string(format) + ", this build reads " +
-              std::to_string(kNodeStateFormat));
-    }
+    in.expectHeader(kNodeStateMagic, kNodeStateFormat, "base station node state");
     const auto count = [&in](std::size_t item_bytes) { return bytes::readCount(in, item_bytes, "entries"); };
     const double wall_time_s = in.f64();
     const ros::Time last_sim_stamp = readTime(in);

@@ -93,8 +93,7 @@ RobotAlignment readAlignment(bytes::Reader& in) {
 }  // namespace
 
 void BaseStation::saveState(bytes::Writer& out) const {
-  out.raw(kMagic, 4);
-  out.u32(kFormat);
+  out.header(kMagic, kFormat);
   std::vector<double> heights;
   for (std::size_t level = 0; level < levels_.size(); ++level) {
     heights.push_back(levels_.heightOf(static_cast<LevelId>(level)));
@@ -130,11 +129,7 @@ void BaseStation::saveState(bytes::Writer& out) const {
 }
 
 void BaseStation::loadState(bytes::Reader& in) {
-  in.expectMagic(kMagic, "base station state");
-  if (const std::uint32_t format = in.u32(); format != kFormat) {
-    in.fail("base station state format " + std::to_string(format) + ", this build reads " +
-            std::to_string(kFormat));
-  }
+  in.expectHeader(kMagic, kFormat, "base station state");
   // Read into new members and swap them in at the end: a state that fails halfway changes nothing.
   LevelRegistry levels(config_.level_tolerance_m);
   for (const double height : readDoubles(in)) {

@@ -163,8 +163,7 @@ PoseHypothesis readPoseHypothesis(bytes::Reader& in) {
 }  // namespace
 
 void MonteCarloLocalizer::saveState(bytes::Writer& out) const {
-  out.raw(kMagic, 4);
-  out.u32(kVersion);
+  out.header(kMagic, kVersion);
   writeLayout(out, layout_);
   out.u32(static_cast<std::uint32_t>(path_.size()));
   for (const Particle& place : path_) writeParticle(out, place);
@@ -199,9 +198,7 @@ void MonteCarloLocalizer::saveState(bytes::Writer& out) const {
 void MonteCarloLocalizer::loadState(bytes::Reader& in) {
   // Everything into locals first, then moved in: a failure anywhere leaves the localizer as it
   // was.
-  in.expectMagic(kMagic, "Monte Carlo localizer state");
-  const std::uint32_t version = in.u32();
-  if (version != kVersion) in.fail("state version " + std::to_string(version) + " is not known");
+  in.expectHeader(kMagic, kVersion, "Monte Carlo localizer state");
   LevelLayout layout = readLayout(in);
   const std::size_t ramps = layout.ramps.size();
   const std::vector<Particle> places = readParticles(in, kMaxItems, ramps, "path places");

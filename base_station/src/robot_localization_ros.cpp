@@ -287,8 +287,7 @@ constexpr std::uint32_t kStateFormat = 1;
 }  // namespace
 
 void RobotLocalizationRos::saveState(bytes::Writer& out) const {
-  out.raw(kStateMagic, 4);
-  out.u32(kStateFormat);
+  out.header(kStateMagic, kStateFormat);
   horizontal_odometry_.saveState(out);
   gyro_yaw_.saveState(out);
   sync_.saveState(out);
@@ -299,11 +298,7 @@ void RobotLocalizationRos::saveState(bytes::Writer& out) const {
 }
 
 void RobotLocalizationRos::loadState(bytes::Reader& in) {
-  in.expectMagic(kStateMagic, "localization state");
-  if (const std::uint32_t format = in.u32(); format != kStateFormat) {
-    in.fail("localization state format " + std::to_string(format) + ", this build reads " +
-            std::to_string(kStateFormat));
-  }
+  in.expectHeader(kStateMagic, kStateFormat, "localization state");
   // Into copies, so that bad bytes change nothing.
   HorizontalOdometry odometry;
   odometry.loadState(in);

@@ -155,8 +155,7 @@ RobotLocalizerUpdate RobotLocalizer::update(double stamp_s, const Pose2& T_odom_
 }
 
 void RobotLocalizer::saveState(bytes::Writer& out) const {
-  out.raw(kMagic, 4);
-  out.u32(kVersion);
+  out.header(kMagic, kVersion);
   out.u8(global_pending_ ? 1 : 0);
   out.f64(last_injection_);
   out.u32(static_cast<std::uint32_t>(tracks_.size()));
@@ -178,9 +177,7 @@ void RobotLocalizer::saveState(bytes::Writer& out) const {
 
 void RobotLocalizer::loadState(bytes::Reader& in) {
   // Own fields into locals; the filter's loadState, last, changes nothing when it throws.
-  in.expectMagic(kMagic, "robot localizer state");
-  const std::uint32_t version = in.u32();
-  if (version != kVersion) in.fail("state version " + std::to_string(version) + " is not known");
+  in.expectHeader(kMagic, kVersion, "robot localizer state");
   const bool global_pending = bytes::readFlag(in, "global_pending");
   const double last_injection = in.f64();
   const std::uint32_t count = in.u32();

@@ -52,8 +52,7 @@ void writeAll(int fd, const Bytes& bytes, const std::string& path) {
 
 void writeCheckpoint(const std::string& path, const Sections& sections) {
   bytes::Writer out;
-  out.raw(kCheckpointMagic, 4);
-  out.u32(kFormat);
+  out.header(kCheckpointMagic, kFormat);
   out.u32(static_cast<std::uint32_t>(sections.size()));
   for (const auto& [name, raw] : sections) {
     uLongf packed_size = compressBound(static_cast<uLong>(raw.size()));
@@ -87,11 +86,7 @@ void writeCheckpoint(const std::string& path, const Sections& sections) {
 Sections readCheckpoint(const std::string& path) {
   const Bytes data = readFile(path);
   bytes::Reader in(data, path);
-  in.expectMagic(kCheckpointMagic, "checkpoint");
-  if (const std::uint32_t format = in.u32(); format != kFormat) {
-    in.fail("checkpoint format " + std::to_string(format) + ", this build reads " +
-            std::to_string(kFormat));
-  }
+  in.expectHeader(kCheckpointMagic, kFormat, "checkpoint");
   if (data.size() < 4 || crcOf(data.data(), data.size() - 4) !=
                              bytes::Reader(data.data() + data.size() - 4, 4, path).u32()) {
     in.fail("CRC mismatch: the checkpoint is corrupt or cut short");
@@ -183,11 +178,7 @@ std::vector<Bytes> readJournal(const std::string& path, std::string* problem) {
   const Bytes data = readFile(path);
   if (data.empty()) return records;
   bytes::Reader in(data, path);
-  in.expectMagic(kJournalMagic, "journal");
-  if (const std::uint32_t format = in.u32(); format != kFormat) {
-    in.fail("journal format " + std::to_string(format) + ", this build reads " +
-            std::to_string(kFormat));
-  }
+  in.expectHeader(kJournalMagic, kFormat, "journal");
   while (!in.atEnd()) {
     const std::size_t at = in.offset();
     const std::size_t left = data.size() - at;

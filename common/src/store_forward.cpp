@@ -386,8 +386,7 @@ constexpr std::uint32_t kStreamsFormat = 1;
 }  // namespace
 
 void InboundStreams::saveState(bytes::Writer& out) const {
-  out.raw(kStreamsMagic, 4);
-  out.u32(kStreamsFormat);
+  out.header(kStreamsMagic, kStreamsFormat);
   out.u64(through_);
   out.u64(above_.size());
   for (const std::uint64_t seq : above_) out.u64(seq);
@@ -413,11 +412,7 @@ void InboundStreams::saveState(bytes::Writer& out) const {
 }
 
 void InboundStreams::loadState(bytes::Reader& in) {
-  in.expectMagic(kStreamsMagic, "link receiver state");
-  if (const std::uint32_t format = in.u32(); format != kStreamsFormat) {
-    in.fail("link receiver state format " + std::to_string(format) + ", this build reads " +
-            std::to_string(kStreamsFormat));
-  }
+  in.expectHeader(kStreamsMagic, kStreamsFormat, "link receiver state");
   const auto count = [&in](std::size_t item_bytes, const char* what) {
     const std::uint64_t n = in.u64();
     if (n > in.left() / item_bytes) in.fail(std::to_string(n) + " " + what + " cannot fit");

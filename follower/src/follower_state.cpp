@@ -158,8 +158,7 @@ PointMap2d PointMap2d::loadState(bytes::Reader& in) {
 }
 
 void FollowerMapper::saveState(bytes::Writer& out) const {
-  out.raw(kMapperMagic, 4);
-  out.u32(kMapperFormat);
+  out.header(kMapperMagic, kMapperFormat);
   out.u8(initialized_);
   bytes::writePose(out, T_odom_base_prev_);
   out.u8(gyro_yaw_prev_.has_value());
@@ -191,11 +190,7 @@ void FollowerMapper::saveState(bytes::Writer& out) const {
 }
 
 void FollowerMapper::loadState(bytes::Reader& in) {
-  in.expectMagic(kMapperMagic, "follower mapper state");
-  if (const std::uint32_t format = in.u32(); format != kMapperFormat) {
-    in.fail("follower mapper state format " + std::to_string(format) + ", this build reads " +
-            std::to_string(kMapperFormat));
-  }
+  in.expectHeader(kMapperMagic, kMapperFormat, "follower mapper state");
   const bool initialized = bytes::readFlag(in, "initialized");
   const Pose2 T_odom_base_prev = bytes::readPose<Pose2>(in, "the last odometry pose");
   const bool has_gyro = bytes::readFlag(in, "has a gyro yaw");

@@ -246,8 +246,7 @@ constexpr std::uint32_t kReceiverFormat = 1;
 }  // namespace
 
 void LinkReceiver::saveState(bytes::Writer& out) const {
-  out.raw(kReceiverMagic, 4);
-  out.u32(kReceiverFormat);
+  out.header(kReceiverMagic, kReceiverFormat);
   streams_.saveState(out);
   out.u64(grids_.size());
   for (const auto& [stream, grid] : grids_) {
@@ -260,11 +259,7 @@ void LinkReceiver::saveState(bytes::Writer& out) const {
 }
 
 void LinkReceiver::loadState(bytes::Reader& in) {
-  in.expectMagic(kReceiverMagic, "link receiver state");
-  if (const std::uint32_t format = in.u32(); format != kReceiverFormat) {
-    in.fail("link receiver state format " + std::to_string(format) + ", this build reads " +
-            std::to_string(kReceiverFormat));
-  }
+  in.expectHeader(kReceiverMagic, kReceiverFormat, "link receiver state");
   link::InboundStreams streams;
   streams.loadState(in);
   std::map<std::string, link::GridImage> grids;

@@ -30,6 +30,11 @@ class Writer {
     u32(static_cast<std::uint32_t>(s.size()));
     raw(s.data(), s.size());
   }
+  /// What Reader::expectHeader checks: four magic bytes and the format number.
+  void header(const char (&magic)[4], std::uint32_t format) {
+    raw(magic, 4);
+    u32(format);
+  }
   const std::vector<std::uint8_t>& data() const { return data_; }
   std::vector<std::uint8_t>& data() { return data_; }
 
@@ -75,6 +80,13 @@ class Reader {
     need(4);
     if (std::memcmp(data_ + offset_, magic, 4) != 0) fail("not a " + what + " (bad magic)");
     offset_ += 4;
+  }
+  /// The magic of `what`, then its format, which must be the one this build reads.
+  void expectHeader(const char (&magic)[4], std::uint32_t format, const std::string& what) {
+    expectMagic(magic, what);
+    if (const std::uint32_t found = u32(); found != format) {
+      fail(what + " format " + std::to_string(found) + ", this build reads " + std::to_string(format));
+    }
   }
   bool atEnd() const { return offset_ == size_; }
   std::size_t offset() const { return offset_; }
