@@ -197,23 +197,6 @@ LinkReceiver::LinkReceiver(ros::NodeHandle nh, std::string robot, const std::str
 }
 
 void LinkReceiver::onUplink(const multilevel_mapping::LinkUplink& msg) {
-  take(msg);
-  if (!journal_ || !journal_->replaying()) acknowledge(msg.header.stamp);  // else done before
-  if (on_uplink_) on_uplink_(msg.header.stamp);
-}
-
-void LinkReceiver::acknowledge(const ros::Time& stamp) {
-  multilevel_mapping::LinkAck ack;
-  ack.header.stamp = stamp;
-  ack.header.frame_id = ros::this_node::getName();
-  ack.robot_id = robot_;
-  const link::Ack state = streams_.ack();
-  ack.through = state.through;
-  ack.also.assign(state.also.begin(), state.also.end());
-  ack_pub_.publish(ack);
-}
-
-void LinkReceiver::take(const multilevel_mapping::LinkUplink& msg) {
   figures_.bytes_received += ros::serialization::serializationLength(msg);
   figures_.robot_bytes_sent = std::max(figures_.robot_bytes_sent, msg.bytes_sent);
   figures_.packets_resent = std::max(figures_.packets_resent, msg.packets_resent);
@@ -238,6 +221,17 @@ void LinkReceiver::take(const multilevel_mapping::LinkUplink& msg) {
     for (const link::Packet& ready : streams_.receive(std::move(packet))) apply(ready);
   }
   figures_.duplicates = streams_.stats().duplicates;
+  if (!journal_ || !journal_->replaying()) {  // a replayed uplink was acknowledged before
+    multilevel_mapping::LinkAck ack;
+    ack.header.stamp = msg.header.stamp;
+    ack.header.frame_id = ros::this_node::getName();
+    ack.robot_id = robot_;
+    const link::Ack state = streams_.ack();
+    ack.through = state.through;
+    ack.also.assign(state.also.begin(), state.also.end());
+    ack_pub_.publish(ack);
+  }
+  if (on_uplink_) on_uplink_(msg.header.stamp);
 }
 
 namespace {

@@ -44,8 +44,6 @@ class InputJournal {
   void clear();
   /// True while open() replays: the handlers may skip what only a live message needs.
   bool replaying() const { return replaying_; }
-  /// Messages that could not be appended (a full disk, say): taken in all the same.
-  std::uint64_t failures() const { return failures_; }
 
  private:
   void append(const std::string& topic, const std::vector<std::uint8_t>& bytes);
@@ -54,7 +52,7 @@ class InputJournal {
   std::map<std::string, Replayer> replayers_;
   checkpoint::Journal journal_;
   bool replaying_ = false;
-  std::uint64_t failures_ = 0;
+  std::uint64_t failures_ = 0;  // messages not appended (a full disk, say), taken in all the same
 };
 
 }  // namespace mlm::ros_journal

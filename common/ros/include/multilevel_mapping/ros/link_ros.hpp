@@ -103,8 +103,6 @@ class LinkReceiver {
 
  private:
   void onUplink(const multilevel_mapping::LinkUplink& msg);
-  void take(const multilevel_mapping::LinkUplink& msg);
-  void acknowledge(const ros::Time& stamp);
   void apply(const link::Packet& packet);
 
   std::string robot_;
