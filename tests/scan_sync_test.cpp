@@ -1,5 +1,8 @@
 #include "multilevel_mapping/follower/scan_sync.hpp"
 
+#include "multilevel_mapping/common/byte_io.hpp"
+#include "multilevel_mapping/common/errors.hpp"
+
 #include <gtest/gtest.h>
 
 namespace mlm::follower {
@@ -52,6 +55,20 @@ TEST(ScanSynchronizer, DropsScansBeforeTheFirstSampleAndOutOfOrderInput) {
   EXPECT_TRUE(sync.addScan(scanAt(1.0)));
   EXPECT_FALSE(sync.addScan(scanAt(1.0)));
   EXPECT_EQ(sync.popReady().size(), 1u);
+}
+
+TEST(ScanSynchronizer, AScanDeliveredAgainAfterItWasMatchedIsRefused) {
+  // A restarted node may be sent a frame again that it already had (sim_node's lockstep
+  // resend): matching it twice would map the scan twice.
+  ScanSynchronizer sync;
+  sync.addOdometry(1.0, Pose2::Identity());
+  sync.addAttitude(1.0, Attitude{});
+  EXPECT_TRUE(sync.addScan(scanAt(1.0)));
+  EXPECT_EQ(sync.popReady().size(), 1u);
+  EXPECT_FALSE(sync.addScan(scanAt(1.0)));
+  EXPECT_FALSE(sync.addScan(scanAt(0.9)));
+  EXPECT_TRUE(sync.popReady().empty());
+  EXPECT_TRUE(sync.addScan(scanAt(1.1)));
 }
 
 TEST(ScanSynchronizer, ScanArrivingAfterNewerSamplesStillMatches) {
@@ -129,6 +146,50 @@ TEST(GyroYawIntegrator, IntegratesTheWorldYawRateAndIgnoresOlderSamples) {
   const Vector3 in_base(-std::sin(pitch) * 0.2, 0.0, std::cos(pitch) * 0.2);
   pitched.add(0.0, in_base, 0.0, pitch);
   EXPECT_NEAR(pitched.add(2.0, in_base, 0.0, pitch), 0.4, 1e-12);
+}
+
+// Feeds step `i` of a drive: odometry at 100 Hz, IMU at 200 Hz (a gyro yaw on every other
+// sample), a scan at 10 Hz that arrives a little after the samples around it.
+void feedStep(ScanSynchronizer& sync, int i) {
+  const double t = 0.005 * i;
+  sync.addAttitude(t, Attitude{0.01 * std::sin(t), 0.02 * t, i % 2 ? std::optional<double>(0.3 * t) : std::nullopt});
+  if (i % 2 == 0) sync.addOdometry(t, makePose2(0.5 * t, 0.1 * t * t, 0.3 * t));
+  if (i % 20 == 7) sync.addScan(scanAt(t - 0.02));
+}
+
+TEST(ScanSynchronizerState, ARestoredSynchronizerPairsTheNextScansAsTheLiveOneDoes) {
+  ScanSynchronizer live;
+  for (int i = 0; i < 250; ++i) feedStep(live, i);
+  live.popReady();
+  feedStep(live, 250);  // a scan and samples waiting
+  bytes::Writer out;
+  live.saveState(out);
+  ScanSynchronizer restored;
+  bytes::Reader in(out.data(), "sync state");
+  restored.loadState(in);
+  EXPECT_EQ(in.left(), 0u);
+  for (int i = 251; i < 400; ++i) {
+    feedStep(live, i);
+    feedStep(restored, i);
+    const std::vector<SyncedScan> a = live.popReady();
+    const std::vector<SyncedScan> b = restored.popReady();
+    ASSERT_EQ(a.size(), b.size()) << i;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a[k].scan.stamp_s, b[k].scan.stamp_s);
+      EXPECT_TRUE(a[k].T_odom_base.matrix() == b[k].T_odom_base.matrix()) << i;
+      EXPECT_EQ(a[k].attitude.pitch_rad, b[k].attitude.pitch_rad) << i;
+      EXPECT_EQ(a[k].attitude.gyro_yaw_rad, b[k].attitude.gyro_yaw_rad) << i;
+    }
+  }
+  EXPECT_EQ(live.droppedScans(), restored.droppedScans());
+  // Cut anywhere, the state is an InputError and the synchronizer keeps what it had.
+  for (std::size_t cut = 0; cut < out.data().size(); cut += 13) {
+    bytes::Reader part(out.data().data(), cut, "sync state");
+    EXPECT_THROW(restored.loadState(part), InputError) << cut;
+  }
+  feedStep(live, 400);
+  feedStep(restored, 400);
+  EXPECT_EQ(live.popReady().size(), restored.popReady().size());
 }
 
 }  // namespace

@@ -84,6 +84,8 @@ void ScanSynchronizer::saveState(bytes::Writer& out) const {
   }
   out.u64(scans_.size());
   for (const Scan& scan : scans_) writeScan(out, scan);
+  out.u8(last_scan_stamp_.has_value());
+  out.f64(last_scan_stamp_.value_or(0.0));
   out.u64(dropped_scans_);
   out.u64(dropped_without_odometry_);
   out.u64(dropped_without_attitude_);
@@ -96,18 +98,21 @@ void ScanSynchronizer::loadState(bytes::Reader& in) {
     odometry.push_back({stamp_s, bytes::readPose<Pose2>(in, "an odometry sample")});
   }
   std::deque<AttitudeSample> attitude;
-  for (std::size_t i = bytes::readCount(in, 41, "attitude samples"); i > 0; --i) {
+  for (std::size_t i = bytes::readCount(in, 33, "attitude samples"); i > 0; --i) {
     const double stamp_s = bytes::readFinite(in, "an attitude stamp");
     attitude.push_back({stamp_s, readAttitude(in)});
   }
   std::deque<Scan> scans;
   for (std::size_t i = bytes::readCount(in, 48, "scans"); i > 0; --i) scans.push_back(readScan(in));
+  const bool has_last_scan = bytes::readFlag(in, "has a last scan");
+  const double last_scan_stamp = bytes::readFinite(in, "the last scan's stamp");
   const std::uint64_t dropped_scans = in.u64();
   const std::uint64_t dropped_without_odometry = in.u64();
   const std::uint64_t dropped_without_attitude = in.u64();
   odometry_ = std::move(odometry);
   attitude_ = std::move(attitude);
   scans_ = std::move(scans);
+  last_scan_stamp_ = has_last_scan ? std::optional<double>(last_scan_stamp) : std::nullopt;
   dropped_scans_ = dropped_scans;
   dropped_without_odometry_ = dropped_without_odometry;
   dropped_without_attitude_ = dropped_without_attitude;

@@ -37,7 +37,8 @@ bool ScanSynchronizer::addAttitude(double stamp_s, const Attitude& attitude) {
 }
 
 bool ScanSynchronizer::addScan(Scan scan) {
-  if (!scans_.empty() && scan.stamp_s <= scans_.back().stamp_s) return false;
+  if (last_scan_stamp_ && scan.stamp_s <= *last_scan_stamp_) return false;
+  last_scan_stamp_ = scan.stamp_s;
   scans_.push_back(std::move(scan));
   return true;
 }

@@ -75,7 +75,9 @@ class ScanSynchronizer {
   /// stream are dropped as unmatched.
   explicit ScanSynchronizer(double max_wait_s = 1.0) : max_wait_s_(max_wait_s) {}
 
-  /// False when the sample is older than the newest one of its stream (it is ignored).
+  /// False when the sample is not newer than the newest one of its stream (it is ignored); for
+  /// scans, than every scan added before, matched or waiting (a scan delivered twice is
+  /// matched once).
   bool addOdometry(double stamp_s, const Pose2& T_odom_base);
   bool addAttitude(double stamp_s, const Attitude& attitude);
   bool addScan(Scan scan);
@@ -110,6 +112,7 @@ class ScanSynchronizer {
   std::deque<OdomSample> odometry_;
   std::deque<AttitudeSample> attitude_;
   std::deque<Scan> scans_;
+  std::optional<double> last_scan_stamp_;  // of every scan added
   std::size_t dropped_scans_ = 0;
   std::size_t dropped_without_odometry_ = 0;
   std::size_t dropped_without_attitude_ = 0;
