@@ -21,7 +21,7 @@ mlm_add_gtest(config_test mlm_common yaml-cpp)
 # and the checkpoint files and journals that let a node resume after a crash.
 find_package(ZLIB REQUIRED)
 add_library(mlm_link src/grid_delta.cpp src/store_forward.cpp src/link_config.cpp
-            src/checkpoint_file.cpp)
+            src/checkpoint_file.cpp src/checkpoint_config.cpp)
 target_include_directories(mlm_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_link PUBLIC mlm_common PRIVATE ZLIB::ZLIB)
 mlm_target_options(mlm_link)
@@ -39,7 +39,7 @@ mlm_target_options(mlm_ros_common)
 mlm_add_gtest(ros_conversions_test mlm_ros_common)
 
 # mlm_link_ros: mlm_link on ROS topics (LinkSender for robots, LinkReceiver for the base station).
-add_library(mlm_link_ros ros/src/link_ros.cpp ros/src/input_journal.cpp)
+add_library(mlm_link_ros ros/src/link_ros.cpp ros/src/input_journal.cpp ros/src/node_checkpoint.cpp)
 target_link_libraries(mlm_link_ros PUBLIC mlm_ros_common mlm_link)
 add_dependencies(mlm_link_ros ${PROJECT_NAME}_generate_messages_cpp)
 mlm_target_options(mlm_link_ros)

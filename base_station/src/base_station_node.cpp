@@ -11,7 +11,7 @@
 #include "multilevel_mapping/common/checkpoint_file.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/state_bytes.hpp"
-#include "multilevel_mapping/ros/input_journal.hpp"
+#include "multilevel_mapping/ros/node_checkpoint.hpp"
 #include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/message_bytes.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
@@ -35,13 +35,19 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <optional>
 #include <set>
 
 namespace mlm::base_station {
+
+using ros_checkpoint::readOptionalTime;
+using ros_checkpoint::readTime;
+using ros_checkpoint::writeOptionalTime;
+using ros_checkpoint::writeTime;
+
 namespace topics {
 // Per robot, relative to its namespace.
 constexpr char kLevelGrid[] = "level_grid";
@@ -78,7 +84,7 @@ class BaseStationNode {
     // Merges follow sim time (in onPose), so that a run's maps, and the localization in them,
     // do not depend on the machine; the wall timer only keeps tf fresh and finishes the run.
     run_exported_pub_ = private_nh.advertise<std_msgs::String>(topics::kRunExported, 1, true);
-    if (!config_.checkpoint.dir.empty()) resumeFromCheckpoint();
+    if (checkpoint_.enabled()) resumeFromCheckpoint();
     merge_timer_ = nh_.createWallTimer(ros::WallDuration(0.5), &BaseStationNode::onWallTimer, this);
     ready_timer_ = nh_.createWallTimer(ros::WallDuration(0.05), &BaseStationNode::onReadyCheck, this);
   }
@@ -87,7 +93,7 @@ class BaseStationNode {
   /// needs its checkpoint no more: it is removed, so that the next run does not resume it.
   void exportAtShutdown() {
     if (!exported_) exportRun("shutdown");
-    if (sim_done_ && exported_) removeCheckpoint();
+    if (sim_done_ && exported_) checkpoint_.remove();
   }
 
  private:
@@ -105,12 +111,13 @@ class BaseStationNode {
   ros::Subscriber subscribe(const std::string& topic, std::uint32_t queue, Handler handle) {
     return nh_.subscribe<Message>(
         topic, queue,
-        journal_.wrap<Message>(topic, std::function<void(const boost::shared_ptr<const Message>&)>(handle)));
+        checkpoint_.journal().wrap<Message>(topic, std::function<void(const boost::shared_ptr<const Message>&)>(handle)));
   }
 
   void loadConfig(ros::NodeHandle& private_nh) {
     ConfigReader params = ros_conversions::privateParams(private_nh);
     loadBaseStationNodeConfig(params, config_);
+    checkpoint_.configure("base_station", config_.checkpoint);
   }
 
   void setUpLocalization() {
@@ -138,7 +145,7 @@ class BaseStationNode {
       }
       localizers_.emplace(robot, std::make_unique<RobotLocalizationRos>(
                                      nh_, robot, config_, layout, *station_, tf_buffer_,
-                                     tf_broadcaster_, [this] { acknowledge(); }, journal_));
+                                     tf_broadcaster_, [this] { acknowledge(); }, checkpoint_.journal()));
     }
   }
 
@@ -221,7 +228,7 @@ class BaseStationNode {
           nh_, robot, uplink, ack,
           [this, robot](const multilevel_mapping::LevelGrid& msg) { onGrid(robot, msg, false); },
           [this, robot](const geometry_msgs::PoseStamped& msg) { takePose(robot, msg); },
-          [this, robot](const ros::Time& stamp) { onUplink(robot, stamp); }, &journal_);
+          [this, robot](const ros::Time& stamp) { onUplink(robot, stamp); }, &checkpoint_.journal());
     } else {
       subs_.push_back(subscribe<multilevel_mapping::LevelGrid>(
           ns + topics::kLevelGrid, 20,
@@ -292,7 +299,7 @@ class BaseStationNode {
       mergeAndPublish();
       // Only right after a merge: merging the restored grids again then gives a resumed base
       // station's localizers the very maps the live ones had.
-      if (!config_.checkpoint.dir.empty() && !journal_.replaying() &&
+      if (checkpoint_.enabled() && !checkpoint_.replaying() &&
           (!last_checkpoint_stamp_ ||
            (stamp - *last_checkpoint_stamp_).toSec() >= config_.checkpoint.period_s)) {
         last_checkpoint_stamp_ = stamp;
@@ -524,182 +531,66 @@ class BaseStationNode {
   // order taken in, each appended before it is handled (so before its uplink is acknowledged).
   // Resuming loads the first and replays the second.
 
-  std::filesystem::path checkpointPath() const {
-    return std::filesystem::path(config_.checkpoint.dir) / "base_station.ckpt";
-  }
-  std::filesystem::path journalPath() const {
-    return std::filesystem::path(config_.checkpoint.dir) / "inputs.journal";
-  }
-
   double wallTimeS() const {
     return wall_time_before_s_ +
            std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   }
 
   void resumeFromCheckpoint() {
-    namespace fs = std::filesystem;
-    std::error_code error;
-    fs::create_directories(config_.checkpoint.dir, error);
-    if (error) {
-      throw InputError("checkpoint/dir: " + config_.checkpoint.dir +
-                       ": cannot create the folder: " + error.message());
-    }
-    const fs::path path = checkpointPath();
-    bool resumed = false;
-    if (fs::exists(path, error)) {
-      const auto modified = fs::last_write_time(path, error);
-      const double age_s =
-          error ? 0.0 : std::chrono::duration<double>(fs::file_time_type::clock::now() - modified).count();
-      if (!config_.checkpoint.resume) {
-        moveAside(path, "checkpoint/resume is false");
-      } else if (age_s > config_.checkpoint.max_age_s) {
-        moveAside(path, "it is " + std::to_string(static_cast<long>(age_s)) +
-                            " s old, more than checkpoint/max_age_s");
-      } else {
-        resumed = loadCheckpoint(path);
-      }
-    }
+    const bool resumed = checkpoint_.load(
+        [this](const checkpoint::Sections& sections, const std::string& where) { loadCheckpoint(sections, where); });
     if (resumed) mergeAndPublish();  // the maps again, and the localizers' maps, as they were
-    const fs::path journal = journalPath();
-    if (!resumed) fs::remove(journal, error);  // it went with a checkpoint not resumed
-    std::size_t replayed = 0;
-    try {
-      std::string problem;
-      replayed = journal_.open(journal.string(), &problem);
-      if (!problem.empty()) ROS_WARN("base_station: %s", problem.c_str());
-    } catch (const InputError& e) {
-      ROS_ERROR("base_station: %s: what came since the checkpoint is not replayed (moved to "
-                "%s.bad); linked robots send again only what is not acknowledged",
-                e.what(), journal.c_str());
-      fs::rename(journal, journal.string() + ".bad", error);
-      journal_.open(journal.string(), nullptr);  // InputError: the folder is unusable, fatal
-    }
+    const std::size_t replayed = checkpoint_.replayJournal();
     if (resumed) {
       ROS_INFO("base_station: resumed from %s (sim time %.1f s) and %zu messages journaled since",
-               path.c_str(), last_sim_stamp_.toSec(), replayed);
+               checkpoint_.path().c_str(), last_sim_stamp_.toSec(), replayed);
     }
     last_checkpoint_stamp_ = last_sim_stamp_;
     writeCheckpoint();  // the starting point; empties the journal
   }
 
-  void moveAside(const std::filesystem::path& path, const std::string& why) {
-    std::error_code error;
-    std::filesystem::rename(path, path.string() + ".old", error);
-    ROS_WARN("base_station: %s not resumed (%s): moved to %s.old; the run starts empty",
-             path.c_str(), why.c_str(), path.c_str());
-  }
-
-  // The ROS master's run (roslaunch sets /run_id when it starts the master): a respawned node,
-  // or one restarted on its own against the same master, has the same; a new launch of the
-  // whole system has another, and must not resume the last run's checkpoint.
-  std::string runId() const {
-    std::string run_id;
-    nh_.getParam("/run_id", run_id);
-    return run_id;
-  }
-
-  bool loadCheckpoint(const std::filesystem::path& path) {
-    checkpoint::Sections sections;
-    try {
-      sections = checkpoint::readCheckpoint(path.string());
-      const auto run = sections.find("run");
-      const std::string saved_run(run == sections.end() ? "" : std::string(run->second.begin(), run->second.end()));
-      if (saved_run != runId()) {
-        moveAside(path, "it is of another run: /run_id " + saved_run + ", now " + runId());
-        return false;
-      }
-      const auto station = sections.find("station");
-      if (station == sections.end()) throw InputError(path.string() + ": no station section");
-      bytes::Reader in(station->second, path.string() + " [station]");
-      station_->loadState(in);  // changes nothing when it throws
-    } catch (const InputError& e) {
-      ROS_ERROR("base_station: checkpoint unusable: %s", e.what());
-      moveAside(path, "unusable");
-      return false;
-    }
+  void loadCheckpoint(const checkpoint::Sections& sections, const std::string& where) {
+    const auto station = sections.find("station");
+    if (station == sections.end()) throw InputError(where + ": no station section");
+    bytes::Reader station_bytes(station->second, where + " [station]");
+    station_->loadState(station_bytes);  // changes nothing when it throws
     // The rest is each on its own: a part that fails starts fresh, the others resume.
-    const auto load = [&](const std::string& name, const auto& apply) {
-      const auto section = sections.find(name);
-      if (section == sections.end()) {
-        ROS_WARN("base_station: %s has no %s: it starts fresh", path.c_str(), name.c_str());
-        return;
-      }
-      try {
-        bytes::Reader in(section->second, path.string() + " [" + name + "]");
-        apply(in);
-      } catch (const InputError& e) {
-        ROS_ERROR("base_station: %s: it starts fresh", e.what());
-      }
-    };
-    load("node", [this](bytes::Reader& in) { loadNodeState(in); });
+    checkpoint_.loadPart(sections, "node", [this](bytes::Reader& in) { loadNodeState(in); });
     for (auto& [robot, localizer] : localizers_) {
-      load("localizer/" + robot, [&localizer = localizer](bytes::Reader& in) { localizer->loadState(in); });
+      checkpoint_.loadPart(sections, "localizer/" + robot,
+                           [&localizer = localizer](bytes::Reader& in) { localizer->loadState(in); });
     }
     for (auto& [robot, receiver] : link_receivers_) {
-      load("link/" + robot, [&receiver = receiver](bytes::Reader& in) { receiver->loadState(in); });
+      checkpoint_.loadPart(sections, "link/" + robot,
+                           [&receiver = receiver](bytes::Reader& in) { receiver->loadState(in); });
       station_->setLinkFigures(robot, receiver->figures());
     }
-    return true;
   }
 
   void writeCheckpoint() {
-    const auto start = std::chrono::steady_clock::now();
+    using ros_checkpoint::NodeCheckpoint;
     checkpoint::Sections sections;
-    const auto add = [&sections](const std::string& name, const auto& save) {
-      bytes::Writer out;
-      save(out);
-      sections[name] = std::move(out.data());
-    };
-    const std::string run_id = runId();
-    sections["run"] = checkpoint::Bytes(run_id.begin(), run_id.end());
-    add("station", [this](bytes::Writer& out) { station_->saveState(out); });
-    add("node", [this](bytes::Writer& out) { saveNodeState(out); });
+    NodeCheckpoint::addPart(sections, "station", [this](bytes::Writer& out) { station_->saveState(out); });
+    NodeCheckpoint::addPart(sections, "node", [this](bytes::Writer& out) { saveNodeState(out); });
     for (const auto& [robot, localizer] : localizers_) {
-      add("localizer/" + robot, [&localizer = localizer](bytes::Writer& out) { localizer->saveState(out); });
+      NodeCheckpoint::addPart(sections, "localizer/" + robot,
+                              [&localizer = localizer](bytes::Writer& out) { localizer->saveState(out); });
     }
     for (const auto& [robot, receiver] : link_receivers_) {
-      add("link/" + robot, [&receiver = receiver](bytes::Writer& out) { receiver->saveState(out); });
+      NodeCheckpoint::addPart(sections, "link/" + robot,
+                              [&receiver = receiver](bytes::Writer& out) { receiver->saveState(out); });
     }
-    try {
-      checkpoint::writeCheckpoint(checkpointPath().string(), sections);
-    } catch (const InputError& e) {
-      ROS_ERROR_THROTTLE(30.0, "base_station: %s; the journal keeps what came since the last "
-                         "checkpoint", e.what());
-      return;
+    if (const std::optional<double> ms = checkpoint_.write(std::move(sections))) {
+      station_->addTimings("base_station_checkpoint", {*ms});
     }
-    journal_.clear();
-    station_->addTimings("base_station_checkpoint",
-                         {std::chrono::duration<double, std::milli>(
-                              std::chrono::steady_clock::now() - start).count()});
-  }
-
-  void removeCheckpoint() {
-    if (config_.checkpoint.dir.empty()) return;
-    std::error_code error;
-    std::filesystem::remove(checkpointPath(), error);
-    std::filesystem::remove(journalPath(), error);
-    std::filesystem::remove(config_.checkpoint.dir, error);  // when empty
-  }
-
-  static void writeTime(bytes::Writer& out, const ros::Time& t) {
-    out.u32(t.sec);
-    out.u32(t.nsec);
-  }
-  static ros::Time readTime(bytes::Reader& in) {
-    const std::uint32_t sec = in.u32();
-    const std::uint32_t nsec = in.u32();
-    if (nsec >= 1000000000u) in.fail("a time with nsec >= 1e9");
-    return ros::Time(sec, nsec);
   }
 
   void saveNodeState(bytes::Writer& out) const {
     out.header(kNodeStateMagic, kNodeStateFormat);
     out.f64(wallTimeS());
     writeTime(out, last_sim_stamp_);
-    out.u8(last_merge_stamp_.has_value());
-    writeTime(out, last_merge_stamp_.value_or(ros::Time()));
-    out.u8(last_ack_stamp_.has_value());
-    writeTime(out, last_ack_stamp_.value_or(ros::Time()));
+    writeOptionalTime(out, last_merge_stamp_);
+    writeOptionalTime(out, last_ack_stamp_);
     out.u64(robot_state_.size());
     for (const auto& [robot, state] : robot_state_) {
       out.str(robot);
@@ -734,12 +625,8 @@ class BaseStationNode {
     const auto count = [&in](std::size_t item_bytes) { return bytes::readCount(in, item_bytes, "entries"); };
     const double wall_time_s = in.f64();
     const ros::Time last_sim_stamp = readTime(in);
-    std::optional<ros::Time> last_merge_stamp, last_ack_stamp;
-    for (std::optional<ros::Time>* stamp : {&last_merge_stamp, &last_ack_stamp}) {
-      const bool has = in.u8() != 0;
-      const ros::Time t = readTime(in);
-      if (has) *stamp = t;
-    }
+    const std::optional<ros::Time> last_merge_stamp = readOptionalTime(in);
+    const std::optional<ros::Time> last_ack_stamp = readOptionalTime(in);
     std::map<std::string, RobotState> robot_state;
     for (std::size_t i = count(29); i > 0; --i) {
       const std::string robot = in.str(256);
@@ -821,7 +708,8 @@ class BaseStationNode {
   }
 
   ros::NodeHandle nh_;
-  ros_journal::InputJournal journal_;  // before every subscriber that writes to it
+  // Before every subscriber that writes to its journal.
+  ros_checkpoint::NodeCheckpoint checkpoint_{"base_station.ckpt"};
   ros::NodeHandle private_nh_;
   BaseStationNodeConfig config_;
   std::optional<BaseStation> station_;
@@ -865,6 +753,8 @@ class BaseStationNode {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "base_station");
+  // Line by line to roslaunch: a node killed mid-run keeps its last log lines.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   try {
     mlm::base_station::BaseStationNode node{ros::NodeHandle(), ros::NodeHandle("~")};
     ros::spin();

@@ -44,16 +44,7 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
     merger.rejectUnknownKeys();
   }
   reader.getSection("localization", config.localization, loadLocalizationNodeConfig);
-  if (reader.has("checkpoint")) {
-    ConfigReader checkpoint = reader.child("checkpoint");
-    checkpoint.get("dir", config.checkpoint.dir);
-    checkpoint.get("period_s", config.checkpoint.period_s);
-    checkpoint.get("resume", config.checkpoint.resume);
-    checkpoint.get("max_age_s", config.checkpoint.max_age_s);
-    checkpoint.rejectUnknownKeys();
-    if (!(config.checkpoint.period_s > 0.0)) checkpoint.fail("period_s", "must be positive");
-    if (!(config.checkpoint.max_age_s >= 0.0)) checkpoint.fail("max_age_s", "must not be negative");
-  }
+  reader.getSection("checkpoint", config.checkpoint, checkpoint::loadCheckpointConfig);
   reader.rejectUnknownKeys();
   if (config.robots.empty()) reader.fail("robots", "list at least one robot namespace");
   for (const std::string& leader : config.leaders) {

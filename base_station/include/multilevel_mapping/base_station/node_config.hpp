@@ -5,6 +5,7 @@
 #include "multilevel_mapping/base_station/base_station.hpp"
 #include "multilevel_mapping/base_station/robot_localizer.hpp"
 #include "multilevel_mapping/base_station/scan_observation.hpp"
+#include "multilevel_mapping/common/checkpoint_config.hpp"
 
 #include <string>
 #include <vector>
@@ -31,18 +32,7 @@ struct LocalizationNodeConfig {
   RobotLocalizerConfig localizer;  ///< section `localizer`
 };
 
-/// Checkpoints, so that a base station killed mid-run (and restarted, e.g. by roslaunch's
-/// respawn) resumes with what it had gathered.
-struct CheckpointConfig {
-  /// Folder for base_station.ckpt and inputs.journal ("": no checkpoints).
-  std::string dir;
-  /// Sim (or ROS) time between checkpoints [s], each at the first merge after it.
-  double period_s = 10.0;
-  /// At start, resume from the checkpoint in `dir` if one is there and at most max_age_s old
-  /// (wall time); else it is moved aside and the run starts empty.
-  bool resume = true;
-  double max_age_s = 120.0;  ///< [s]
-};
+using checkpoint::CheckpointConfig;
 
 struct BaseStationNodeConfig {
   std::vector<std::string> robots{"follower"};  ///< robot namespaces to listen to

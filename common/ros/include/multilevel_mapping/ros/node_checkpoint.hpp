@@ -1,0 +1,83 @@
+// A node's checkpoint and input journal on disk, as the base station and the follower keep
+// them: <dir>/<file> holds the node's state (named sections) as of its last checkpoint,
+// <dir>/inputs.journal every message taken in since (see InputJournal). A node restarted on
+// the same ROS master (roslaunch's respawn) loads the first and replays the second; one of
+// another launch (another /run_id), too old, unreadable or told not to resume moves them aside
+// and starts empty.
+#pragma once
+
+#include "multilevel_mapping/common/byte_io.hpp"
+#include "multilevel_mapping/common/checkpoint_config.hpp"
+#include "multilevel_mapping/common/checkpoint_file.hpp"
+#include "multilevel_mapping/ros/input_journal.hpp"
+
+#include <ros/time.h>
+
+#include <functional>
+#include <optional>
+#include <string>
+
+namespace mlm::ros_checkpoint {
+
+class NodeCheckpoint {
+ public:
+  /// `file` is the checkpoint's name in the folder. Off until configure() gives it a folder;
+  /// `node` names the log lines.
+  explicit NodeCheckpoint(std::string file) : file_(std::move(file)) {}
+  void configure(std::string node, checkpoint::CheckpointConfig config) {
+    node_ = std::move(node);
+    config_ = std::move(config);
+  }
+
+  bool enabled() const { return !config_.dir.empty(); }
+  const checkpoint::CheckpointConfig& config() const { return config_; }
+  std::string path() const;
+  /// What the node's subscriptions go through (see InputJournal::wrap).
+  ros_journal::InputJournal& journal() { return journal_; }
+  bool replaying() const { return journal_.replaying(); }
+
+  /// Makes the folder (InputError when it cannot: fatal, checkpoints were asked for), then reads
+  /// the checkpoint if it is to be resumed and hands its sections to `apply`. An InputError from
+  /// `apply` (which must then have changed nothing) makes the checkpoint unusable. Returns
+  /// whether it was resumed; when not, the checkpoint is moved to <file>.old (with a warning
+  /// saying why) and the journal that went with it is removed.
+  bool load(const std::function<void(const checkpoint::Sections&, const std::string& where)>& apply);
+  /// Runs `apply` on section `name` of `sections`; a missing or bad section is logged and
+  /// skipped (that part of the node starts fresh, the others resume).
+  void loadPart(const checkpoint::Sections& sections, const std::string& name,
+                const std::function<void(bytes::Reader&)>& apply) const;
+  /// Replays the journal through the wrapped handlers, then journals what comes next. Returns
+  /// how many messages were replayed. A journal that cannot be read is moved to .bad (logged).
+  std::size_t replayJournal();
+
+  /// Adds section `name` written by `save`.
+  static void addPart(checkpoint::Sections& sections, const std::string& name,
+                      const std::function<void(bytes::Writer&)>& save);
+  /// Writes `sections` (with the run's id) and empties the journal. Returns the milliseconds
+  /// it took, or nothing when it could not write (logged; the journal keeps what came since the
+  /// last one).
+  std::optional<double> write(checkpoint::Sections sections);
+  /// The run is over: the checkpoint and journal go, and the folder when that leaves it empty.
+  void remove();
+
+ private:
+  void moveAside(const std::string& why) const;
+
+  std::string node_;
+  checkpoint::CheckpointConfig config_;
+  std::string file_;
+  ros_journal::InputJournal journal_;
+};
+
+/// The ROS master's run (roslaunch sets /run_id when it starts the master): a respawned node,
+/// or one restarted on its own against the same master, has the same; a new launch of the whole
+/// system has another, and must not resume the last run's checkpoint.
+std::string runId();
+
+/// ROS times in the checkpoints' byte format; readTime fails on a time that is none.
+void writeTime(bytes::Writer& out, const ros::Time& t);
+ros::Time readTime(bytes::Reader& in);
+void writeOptionalTime(bytes::Writer& out, const std::optional<ros::Time>& t);
+std::optional<ros::Time> readOptionalTime(bytes::Reader& in);
+
+}  // namespace mlm::ros_checkpoint

@@ -1,0 +1,158 @@
+#include "multilevel_mapping/ros/node_checkpoint.hpp"
+
+#include "multilevel_mapping/common/errors.hpp"
+
+#include <ros/console.h>
+#include <ros/param.h>
+
+#include <chrono>
+#include <filesystem>
+
+namespace mlm::ros_checkpoint {
+
+namespace fs = std::filesystem;
+
+namespace {
+constexpr char kJournalFile[] = "inputs.journal";
+constexpr char kRunSection[] = "run";
+}  // namespace
+
+std::string runId() {
+  std::string run_id;
+  ros::param::get("/run_id", run_id);
+  return run_id;
+}
+
+void writeTime(bytes::Writer& out, const ros::Time& t) {
+  out.u32(t.sec);
+  out.u32(t.nsec);
+}
+
+ros::Time readTime(bytes::Reader& in) {
+  const std::uint32_t sec = in.u32();
+  const std::uint32_t nsec = in.u32();
+  if (nsec >= 1000000000u) in.fail("a time with nsec >= 1e9");
+  return ros::Time(sec, nsec);
+}
+
+void writeOptionalTime(bytes::Writer& out, const std::optional<ros::Time>& t) {
+  out.u8(t.has_value());
+  writeTime(out, t.value_or(ros::Time()));
+}
+
+std::optional<ros::Time> readOptionalTime(bytes::Reader& in) {
+  const bool has = in.u8() != 0;
+  const ros::Time t = readTime(in);
+  return has ? std::optional<ros::Time>(t) : std::nullopt;
+}
+
+std::string NodeCheckpoint::path() const { return (fs::path(config_.dir) / file_).string(); }
+
+void NodeCheckpoint::moveAside(const std::string& why) const {
+  std::error_code error;
+  fs::rename(path(), path() + ".old", error);
+  ROS_WARN("%s: %s not resumed (%s): moved to %s.old; the run starts empty", node_.c_str(),
+           path().c_str(), why.c_str(), path().c_str());
+}
+
+bool NodeCheckpoint::load(
+    const std::function<void(const checkpoint::Sections&, const std::string& where)>& apply) {
+  std::error_code error;
+  fs::create_directories(config_.dir, error);
+  if (error) {
+    throw InputError("checkpoint/dir: " + config_.dir + ": cannot create the folder: " + error.message());
+  }
+  bool resumed = false;
+  if (fs::exists(path(), error)) {
+    const auto modified = fs::last_write_time(path(), error);
+    const double age_s =
+        error ? 0.0 : std::chrono::duration<double>(fs::file_time_type::clock::now() - modified).count();
+    if (!config_.resume) {
+      moveAside("checkpoint/resume is false");
+    } else if (age_s > config_.max_age_s) {
+      moveAside("it is " + std::to_string(static_cast<long>(age_s)) + " s old, more than checkpoint/max_age_s");
+    } else {
+      try {
+        const checkpoint::Sections sections = checkpoint::readCheckpoint(path());
+        const auto run = sections.find(kRunSection);
+        const std::string saved_run =
+            run == sections.end() ? "" : std::string(run->second.begin(), run->second.end());
+        if (saved_run != runId()) {
+          moveAside("it is of another run: /run_id " + saved_run + ", now " + runId());
+        } else {
+          apply(sections, path());
+          resumed = true;
+        }
+      } catch (const InputError& e) {
+        ROS_ERROR("%s: checkpoint unusable: %s", node_.c_str(), e.what());
+        moveAside("unusable");
+      }
+    }
+  }
+  if (!resumed) fs::remove(fs::path(config_.dir) / kJournalFile, error);  // it went with that checkpoint
+  return resumed;
+}
+
+void NodeCheckpoint::loadPart(const checkpoint::Sections& sections, const std::string& name,
+                              const std::function<void(bytes::Reader&)>& apply) const {
+  const auto section = sections.find(name);
+  if (section == sections.end()) {
+    ROS_WARN("%s: %s has no %s: it starts fresh", node_.c_str(), path().c_str(), name.c_str());
+    return;
+  }
+  try {
+    bytes::Reader in(section->second, path() + " [" + name + "]");
+    apply(in);
+  } catch (const InputError& e) {
+    ROS_ERROR("%s: %s: it starts fresh", node_.c_str(), e.what());
+  }
+}
+
+std::size_t NodeCheckpoint::replayJournal() {
+  const fs::path journal = fs::path(config_.dir) / kJournalFile;
+  try {
+    std::string problem;
+    const std::size_t replayed = journal_.open(journal.string(), &problem);
+    if (!problem.empty()) ROS_WARN("%s: %s", node_.c_str(), problem.c_str());
+    return replayed;
+  } catch (const InputError& e) {
+    ROS_ERROR("%s: %s: what came since the checkpoint is not replayed (moved to %s.bad)",
+              node_.c_str(), e.what(), journal.c_str());
+    std::error_code error;
+    fs::rename(journal, journal.string() + ".bad", error);
+    journal_.open(journal.string(), nullptr);  // InputError: the folder is unusable, fatal
+    return 0;
+  }
+}
+
+void NodeCheckpoint::addPart(checkpoint::Sections& sections, const std::string& name,
+                             const std::function<void(bytes::Writer&)>& save) {
+  bytes::Writer out;
+  save(out);
+  sections[name] = std::move(out.data());
+}
+
+std::optional<double> NodeCheckpoint::write(checkpoint::Sections sections) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::string run_id = runId();
+  sections[kRunSection] = checkpoint::Bytes(run_id.begin(), run_id.end());
+  try {
+    checkpoint::writeCheckpoint(path(), sections);
+  } catch (const InputError& e) {
+    ROS_ERROR_THROTTLE(30.0, "%s: %s; the journal keeps what came since the last checkpoint",
+                       node_.c_str(), e.what());
+    return std::nullopt;
+  }
+  journal_.clear();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+void NodeCheckpoint::remove() {
+  if (!enabled()) return;
+  std::error_code error;
+  fs::remove(path(), error);
+  fs::remove(fs::path(config_.dir) / kJournalFile, error);
+  fs::remove(config_.dir, error);  // when empty
+}
+
+}  // namespace mlm::ros_checkpoint
