@@ -16,21 +16,7 @@ mkdir -p "${work}"
 export ROS_HOME="${work}/ros"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 
-free_port() { /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])'; }
-launch() {  # launch <run> <kill times...>: its own master, so nothing else on the machine matters
-  local run="$1" port killer=""; shift
-  port=$(free_port)
-  export ROS_MASTER_URI="http://localhost:${port}"
-  timeout 600 roslaunch -p "${port}" multilevel_mapping demo.launch link:=true \
-    output_dir:="${work}/${run}" > "${work}/${run}.log" 2>&1 &
-  local launch_pid=$!
-  if [ $# -gt 0 ]; then
-    "${here}/kill_at_sim_time.py" /base_station "$@" > "${work}/${run}_kills.log" 2>&1 &
-    killer=$!
-  fi
-  wait "${launch_pid}" || true
-  if [ -n "${killer}" ]; then wait "${killer}" || true; fi
-}
+source "${here}/demo_runs.sh"
 
 # While the reference runs, keep a copy of its checkpoint: a valid one, of another run.
 ( while [ ! -f "${work}/reference/report.json" ]; do
@@ -38,17 +24,17 @@ launch() {  # launch <run> <kill times...>: its own master, so nothing else on t
     sleep 0.5
   done ) &
 copier=$!
-launch reference
+run_demo reference - - link:=true
 wait "${copier}" || true
-launch crashed 105 203
+run_demo crashed /base_station "105 203" link:=true
 # A new launch (another ROS master, so another /run_id) must not resume the last run.
 mkdir -p "${work}/new_launch/checkpoint"
 cp "${work}/other_run.ckpt" "${work}/new_launch/checkpoint/base_station.ckpt"
-launch new_launch
+run_demo new_launch - - link:=true
 # A run that finds a checkpoint it cannot use (here: not one at all) moves it aside and starts empty.
 mkdir -p "${work}/unusable/checkpoint"
 echo "not a checkpoint" > "${work}/unusable/checkpoint/base_station.ckpt"
-launch unusable
+run_demo unusable - - link:=true
 
 /usr/bin/python3 - "${work}" <<'PY'
 import json, os, re, sys

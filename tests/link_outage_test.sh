@@ -14,13 +14,8 @@ rm -rf "${work}"
 mkdir -p "${work}"
 export ROS_HOME="${work}/ros"
 
-free_port() { /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])'; }
-launch() {  # launch <log> <args...>: its own master, so nothing else on the machine matters
-  local log="$1" port; shift
-  port=$(free_port)
-  ROS_MASTER_URI="http://localhost:${port}" timeout 600 roslaunch -p "${port}" multilevel_mapping \
-    demo.launch "$@" > "${log}" 2>&1 || true
-}
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+source "${here}/demo_runs.sh"
 
 world="$(dirname "${BASH_SOURCE[0]}")/../sim/worlds/two_level_ramp.yaml"
 /usr/bin/python3 - "${world}" "${work}/outage.yaml" <<'PY'
@@ -30,11 +25,10 @@ world["link"]["outages"] = [{"robot": "follower", "from_s": 100.0, "to_s": 160.0
 yaml.safe_dump(world, open(sys.argv[2], "w"))
 PY
 
-launch "${work}/direct.log" output_dir:="${work}/direct"
-launch "${work}/lossy.log" link:=true output_dir:="${work}/lossy"
-launch "${work}/outage.log" link:=true world_file:="${work}/outage.yaml" \
-  link_queue_dir:="${work}/queues" output_dir:="${work}/outage"
-launch "${work}/repeat.log" link:=true world_file:="${work}/outage.yaml" output_dir:="${work}/repeat"
+run_demo direct - -
+run_demo lossy - - link:=true
+run_demo outage - - link:=true world_file:="${work}/outage.yaml" link_queue_dir:="${work}/queues"
+run_demo repeat - - link:=true world_file:="${work}/outage.yaml"
 
 /usr/bin/python3 - "${work}" <<'PY'
 import json, os, re, sys
