@@ -55,6 +55,12 @@ constexpr char kClock[] = "/clock";
 constexpr char kStatus[] = "/sim/status";
 }  // namespace topics
 
+/// The wheel odometry's pose of a frame, as published: planar.
+Pose3 odomPose(const RobotFrame& frame) {
+  return makePose3(Vector3(frame.T_odom_base.translation().x(), frame.T_odom_base.translation().y(), 0.0),
+                   0.0, 0.0, yawOf(frame.T_odom_base));
+}
+
 class SimNode {
  public:
   SimNode(ros::NodeHandle nh, ros::NodeHandle private_nh) : nh_(nh) {
@@ -75,9 +81,7 @@ class SimNode {
       for (const std::string& topic : config_.lockstep_acks) {
         acks_[topic].sub = nh_.subscribe<std_msgs::Header>(
             topic, 100, [this, topic](const std_msgs::Header::ConstPtr& msg) {
-              Ack& ack = acks_[topic];
-              ack.stamp_s = std::max(ack.stamp_s, msg->stamp.toSec());
-              ack.node = msg->frame_id;
+              noteAck(topic, msg->stamp.toSec(), msg->frame_id);
             });
       }
     }
@@ -103,7 +107,7 @@ class SimNode {
       for (const RobotFrame& frame : frames) publishFrame(frame);
       publishStatus(t, false);
       if (config_.lockstep) {
-        waitForAcks(t);
+        waitForAcks(t, frames);
       } else if (config_.realtime_factor > 0.0) {
         const ros::WallTime due = start + ros::WallDuration(t / config_.realtime_factor);
         if (due > ros::WallTime::now()) (due - ros::WallTime::now()).sleep();
@@ -310,12 +314,27 @@ class SimNode {
     }
   }
 
-  void waitForAcks(double t) {
+  // A consumer that dies while the step waits for it (a robot's pipeline killed and respawned)
+  // missed the frame: once it acknowledges again, its robot's sensors of the frame go out once
+  // more, so that it loses nothing and the step goes on without waiting out the timeout.
+  void waitForAcks(double t, const std::vector<RobotFrame>& frames) {
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(config_.lockstep_timeout_s);
+    std::set<std::string> resent;  // robots, once each
     while (ros::ok()) {
       ros::spinOnce();
       bool all = true;
-      for (const auto& [topic, ack] : acks_) all = all && ack.stamp_s >= t - 1e-6;
+      for (auto& [topic, ack] : acks_) {
+        if (ack.stamp_s >= t - 1e-6) {
+          ack.back = false;  // back with this frame done: it missed nothing
+          continue;
+        }
+        all = false;
+        if (ack.sub.getNumPublishers() == 0) ack.gone = true;
+        if (ack.back) {
+          ack.back = false;
+          resendFrame(topic, t, frames, resent);
+        }
+      }
       if (all) return;
       if (ros::WallTime::now() > deadline) {
         for (const auto& [topic, ack] : acks_) {
@@ -338,6 +357,27 @@ class SimNode {
   }
 
   void publishFrame(const RobotFrame& frame);
+  /// The frame's sensor messages (not tf, ground truth or the initial pose).
+  void publishSensors(const RobotFrame& frame, const std::string& prefix);
+
+  /// The frames of the robot whose acknowledgement topic is `ack_topic` again, and an empty
+  /// downlink for its link (the acknowledgements it missed come again with its resends).
+  void resendFrame(const std::string& ack_topic, double t, const std::vector<RobotFrame>& frames,
+                   std::set<std::string>& resent) {
+    for (const RobotFrame& frame : frames) {
+      if (ack_topic.rfind("/" + frame.robot + "/", 0) != 0 || !resent.insert(frame.robot).second) continue;
+      ROS_INFO("[sim] %s acknowledges again after it was gone: the frame at %.2f s goes to %s again",
+               ack_topic.c_str(), t, frame.robot.c_str());
+      if (const auto link = links_.find(frame.robot); link != links_.end()) {
+        multilevel_mapping::LinkAck down;
+        down.header.stamp = ros::Time(t);
+        down.header.frame_id = ros::this_node::getName();
+        down.robot_id = frame.robot;
+        link->second.to_robot.publish(down);
+      }
+      publishSensors(frame, frame.robot + "/");
+    }
+  }
   nav_msgs::Odometry groundTruth(const RobotFrame& frame, const std::string& base, double dt);
 
   void publishStatus(double t, bool done) {
@@ -429,8 +469,11 @@ class SimNode {
   void noteAck(const std::string& topic, double stamp_s, const std::string& node) {
     const auto it = acks_.find(topic);
     if (it == acks_.end()) return;
-    it->second.stamp_s = std::max(it->second.stamp_s, stamp_s);
-    it->second.node = node;
+    Ack& ack = it->second;
+    ack.stamp_s = std::max(ack.stamp_s, stamp_s);
+    ack.node = node;
+    if (ack.gone) ack.back = true;
+    ack.gone = false;
   }
 
   // Puts what was received at `t` on the link: each packet, each set of counters and each
@@ -544,6 +587,8 @@ class SimNode {
     ros::Subscriber sub;
     double stamp_s = -1.0;  // newest acknowledged frame
     std::string node;       // who acknowledged it, for warnings
+    bool gone = false;      // its publisher went away while the step waited for it (it died)
+    bool back = false;      // and has acknowledged again since: it restarted
   };
   std::map<std::string, Ack> acks_;
   std::vector<geometry_msgs::TransformStamped> static_mounts_;
@@ -575,23 +620,30 @@ void SimNode::publishFrame(const RobotFrame& frame) {
   }
 
   if (io.odom) {
-    const Pose3 T_odom_base = makePose3(
-        Vector3(frame.T_odom_base.translation().x(), frame.T_odom_base.translation().y(), 0.0),
-        0.0, 0.0, yawOf(frame.T_odom_base));
     geometry_msgs::TransformStamped tf;
     tf.header.stamp = stamp;
     tf.header.frame_id = prefix + "odom";
     tf.child_frame_id = base;
-    tf.transform = ros_conversions::toTransformMsg(T_odom_base);
+    tf.transform = ros_conversions::toTransformMsg(odomPose(frame));
     tf_broadcaster_.sendTransform(tf);
+  }
+  io.ground_truth.publish(groundTruth(frame, base, dt));
+  publishSensors(frame, prefix);
+}
+
+void SimNode::publishSensors(const RobotFrame& frame, const std::string& prefix) {
+  RobotIo& io = robots_.at(frame.robot);
+  const std::string base = prefix + "base_link";
+  const double dt = config_.sim.dt_s;
+  if (io.odom) {
     nav_msgs::Odometry odom;
-    odom.header = tf.header;
+    odom.header.stamp = ros::Time(frame.stamp_s);
+    odom.header.frame_id = prefix + "odom";
     odom.child_frame_id = base;
-    odom.pose.pose = ros_conversions::toPoseMsg(T_odom_base);
+    odom.pose.pose = ros_conversions::toPoseMsg(odomPose(frame));
     io.odom.publish(odom);
   }
   if (io.imu) io.imu.publish(conversions::toImu(frame.imu, config_.sim.imu, base, frame.stamp_s));
-  io.ground_truth.publish(groundTruth(frame, base, dt));
   if (io.points && frame.scan3d) {
     io.points.publish(conversions::toPointCloud2(*frame.scan3d, prefix + "lidar3d"));
   }
