@@ -16,6 +16,9 @@ constexpr char kPoseStream[] = "pose";
 
 std::string gridStream(LevelId level) { return "grid/" + std::to_string(level); }
 
+constexpr char kSenderMagic[4] = {'M', 'L', 'L', 'S'};
+constexpr std::uint32_t kSenderFormat = 1;
+
 using ros_bytes::deserialize;
 using ros_bytes::serialize;
 
@@ -89,6 +92,10 @@ void LinkSender::onIdleTimer() {
 
 void LinkSender::queueGrid(const multilevel_mapping::LevelGrid& msg) {
   link::GridImage grid = gridImageOf(msg);
+  if (const std::optional<std::uint64_t> seq = takeReplayedSeq()) {
+    levels_[grid.level] = LevelState{std::move(grid), *seq};
+    return;
+  }
   const std::string stream = gridStream(grid.level);
   const auto it = levels_.find(grid.level);
   const bool delta =
@@ -106,7 +113,80 @@ void LinkSender::queueGrid(const multilevel_mapping::LevelGrid& msg) {
 }
 
 void LinkSender::queuePose(const geometry_msgs::PoseStamped& msg) {
+  if (takeReplayedSeq()) return;
   queue_.push(link::PacketKind::kStandalone, kPoseStream, 0, msg.header.stamp.toSec(), serialize(msg));
+}
+
+std::optional<std::uint64_t> LinkSender::takeReplayedSeq() {
+  if (!replay_seq_ || *replay_seq_ >= queue_.nextSeq()) {
+    replay_seq_.reset();
+    return std::nullopt;
+  }
+  return (*replay_seq_)++;
+}
+
+void LinkSender::endReplay() {
+  if (!replay_seq_) return;
+  if (*replay_seq_ >= queue_.nextSeq()) {  // caught up: every packet queued before is known again
+    replay_seq_.reset();
+    return;
+  }
+  ROS_WARN("%s: link: the replay queued %llu packets fewer than the robot had before it died: the "
+           "next grids go whole", robot_.c_str(),
+           static_cast<unsigned long long>(queue_.nextSeq() - *replay_seq_));
+  replay_seq_.reset();
+  levels_.clear();
+}
+
+void LinkSender::saveState(bytes::Writer& out) const {
+  out.header(kSenderMagic, kSenderFormat);
+  out.u64(queue_.nextSeq());
+  out.u64(raw_sensor_bytes_);
+  const link::OutboundQueue::Stats& stats = queue_.stats();
+  for (const std::uint64_t count : {stats.packets_sent, stats.bytes_sent, stats.resent, stats.superseded,
+                                    stats.dropped_full, stats.acknowledged, stats.not_persisted}) {
+    out.u64(count);
+  }
+  out.u64(levels_.size());
+  for (const auto& [level, state] : levels_) {
+    out.i32(level);
+    out.u64(state.seq);
+    const std::vector<std::uint8_t> whole = link::encodeGrid(nullptr, state.grid);
+    out.u64(whole.size());
+    out.raw(whole.data(), whole.size());
+  }
+}
+
+void LinkSender::loadState(bytes::Reader& in) {
+  in.expectHeader(kSenderMagic, kSenderFormat, "link sender state");
+  const std::uint64_t next_seq = in.u64();
+  const std::uint64_t raw_sensor_bytes = in.u64();
+  link::OutboundQueue::Stats stats;
+  for (std::uint64_t* count : {&stats.packets_sent, &stats.bytes_sent, &stats.resent, &stats.superseded,
+                               &stats.dropped_full, &stats.acknowledged, &stats.not_persisted}) {
+    *count = in.u64();
+  }
+  std::map<LevelId, LevelState> levels;
+  const std::uint64_t count = in.u64();
+  if (count > in.left() / 20) in.fail(std::to_string(count) + " levels cannot fit");
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const LevelId level = in.i32();
+    LevelState& state = levels[level];
+    state.seq = in.u64();
+    if (state.seq >= next_seq) in.fail("a grid's seq " + std::to_string(state.seq) + " not below the next seq");
+    const std::uint64_t size = in.u64();
+    const std::uint8_t* p = in.raw(size);
+    state.grid = link::decodeGrid(nullptr, std::vector<std::uint8_t>(p, p + size),
+                                  robot_ + " link sender grid of level " + std::to_string(level));
+  }
+  if (next_seq > queue_.nextSeq()) {
+    in.fail("the queue's next seq is " + std::to_string(queue_.nextSeq()) + ", below the saved " +
+            std::to_string(next_seq) + " (a queue folder other than the checkpoint's)");
+  }
+  raw_sensor_bytes_ = raw_sensor_bytes;
+  queue_.restoreStats(stats);
+  levels_ = std::move(levels);
+  replay_seq_ = next_seq;
 }
 
 void LinkSender::warnIfNotPersisted() {
@@ -136,8 +216,8 @@ void LinkSender::takeAcks(double clock_s) {
   last_ack_progress_s_ = clock_s;
 }
 
-void LinkSender::sendFrame(const ros::Time& frame_stamp) {
-  if (config_.wait_for_downlink) {
+void LinkSender::sendFrame(const ros::Time& frame_stamp, bool wait_for_downlink) {
+  if (config_.wait_for_downlink && wait_for_downlink) {
     const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(config_.downlink_wait_s);
     while (last_downlink_stamp_ < frame_stamp && ros::ok() && ros::WallTime::now() < deadline) {
       downlink_queue_.callAvailable(ros::WallDuration(0.001));

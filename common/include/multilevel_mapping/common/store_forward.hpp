@@ -100,6 +100,8 @@ class OutboundQueue {
   /// Bytes waiting in one stream.
   std::size_t bytesWaiting(const std::string& stream) const;
   const Stats& stats() const { return stats_; }
+  /// Counts from a checkpoint of the robot, so that a restarted one reports the whole run.
+  void restoreStats(const Stats& stats) { stats_ = stats; }
   const std::vector<std::string>& loadProblems() const { return load_problems_; }
   const std::string& lastPersistError() const { return last_persist_error_; }
   /// The next seq push will hand out.

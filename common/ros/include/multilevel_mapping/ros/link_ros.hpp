@@ -43,16 +43,35 @@ class LinkSender {
   /// Counts a raw sensor message for the report's comparison.
   void countRawSensorBytes(std::uint64_t bytes) { raw_sensor_bytes_ += bytes; }
   /// Once per frame: takes the acknowledgements in, puts what is due on the uplink, stamped
-  /// with the frame (whose stamp is also the resend clock).
-  void sendFrame(const ros::Time& frame_stamp);
+  /// with the frame (whose stamp is also the resend clock). `wait_for_downlink: false` skips
+  /// the config's wait for the frame's acknowledgements (a restarted robot telling the relay
+  /// which frame it did last: that frame's downlink went out while it was dead).
+  void sendFrame(const ros::Time& frame_stamp, bool wait_for_downlink = true);
   /// The run is over (the simulator says done): no frames will come, so from now on a wall
   /// timer keeps sending what is due until the queue is empty. Without it the timer starts
   /// after 5 s without a frame (a scanner that stopped).
   void setRunDone() { run_done_ = true; }
 
   const link::OutboundQueue& queue() const { return queue_; }
+  /// The uplink has a subscriber and the downlink a publisher (a relay or the base station).
+  bool connected() const { return uplink_pub_.getNumSubscribers() > 0 && downlink_sub_.getNumPublishers() > 0; }
+
+  /// For the robot's checkpoint: the last grid queued per level (the base of the next
+  /// increment), the seq the queue hands out next, the counts.
+  void saveState(bytes::Writer& out) const;
+  /// Restores saveState's bytes; throws InputError and changes nothing when they are bad. What
+  /// was queued between that checkpoint and a crash is on disk in the queue already: while the
+  /// robot replays its journal, each packet it queues again is known by its seq and not queued
+  /// twice, until the queue's seqs are caught up with or endReplay() is called.
+  void loadState(bytes::Reader& in);
+  /// The journal is replayed. Fewer packets than were queued before the crash (the journal
+  /// lost some): the next grids go whole, since increments on a base the receiver may not
+  /// hold would not apply.
+  void endReplay();
 
  private:
+  /// During a replay, the seq of a packet that was queued before the crash; nothing otherwise.
+  std::optional<std::uint64_t> takeReplayedSeq();
   void takeAcks(double clock_s);
   void publish(const ros::Time& stamp, double clock_s);
   void onIdleTimer();
@@ -80,6 +99,7 @@ class LinkSender {
   std::map<LevelId, LevelState> levels_;
   std::uint64_t raw_sensor_bytes_ = 0;
   std::uint64_t reported_not_persisted_ = 0;
+  std::optional<std::uint64_t> replay_seq_;  ///< next seq a replayed push had before the crash
 };
 
 class LinkReceiver {
