@@ -59,6 +59,11 @@ add_test(NAME link_outage_test COMMAND ${PROJECT_SOURCE_DIR}/tests/link_outage_t
 add_test(NAME base_station_crash_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/base_station_crash_test.sh ${CMAKE_BINARY_DIR})
 
+# The follower killed twice mid-run resumes its map, its journal and its link queue: the same
+# maps and poses as without crashes.
+add_test(NAME follower_crash_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/follower_crash_test.sh ${CMAKE_BINARY_DIR})
+
 # The leader's pipeline on mezzanine without ROS: odometry ATE and the 2.5D map's figures.
 add_test(NAME leader_map_offline_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_map_offline_test.sh ${CMAKE_BINARY_DIR})

@@ -94,7 +94,7 @@ TEST(ConfigFiles, TheCheckpointSectionIsReadAndABadValueNamed) {
     base_station::loadBaseStationNodeConfig(reader, config);
     return config.checkpoint;
   };
-  const base_station::CheckpointConfig checkpoint =
+  const checkpoint::CheckpointConfig checkpoint =
       load("checkpoint: {dir: /tmp/c, period_s: 5, resume: false, max_age_s: 30}\n");
   EXPECT_EQ(checkpoint.dir, "/tmp/c");
   EXPECT_DOUBLE_EQ(checkpoint.period_s, 5.0);
@@ -107,6 +107,22 @@ TEST(ConfigFiles, TheCheckpointSectionIsReadAndABadValueNamed) {
             "base_station params: checkpoint: max_age_s: must not be negative");
   EXPECT_EQ(test::inputErrorOf([&] { load("checkpoint: {folder: /tmp}\n"); }),
             "base_station params: checkpoint: folder: unknown key");
+}
+
+TEST(ConfigFiles, TheFollowerReadsTheSameCheckpointSection) {
+  auto load = [](const std::string& yaml) {
+    ConfigReader reader = ConfigReader::fromString(yaml, "follower params");
+    follower::FollowerNodeConfig config;
+    follower::loadFollowerNodeConfig(reader, "follower", config);
+    return config.checkpoint;
+  };
+  const checkpoint::CheckpointConfig checkpoint = load("checkpoint: {dir: /tmp/f, period_s: 2}\n");
+  EXPECT_EQ(checkpoint.dir, "/tmp/f");
+  EXPECT_DOUBLE_EQ(checkpoint.period_s, 2.0);
+  EXPECT_TRUE(checkpoint.resume);
+  EXPECT_EQ(load("drive: false\n").dir, "");  // none unless asked for
+  EXPECT_EQ(test::inputErrorOf([&] { load("checkpoint: {period_s: -2}\n"); }),
+            "follower params: checkpoint: period_s: must be positive");
 }
 
 }  // namespace

@@ -4,9 +4,13 @@
 // acknowledgement per scan for the simulator's lockstep mode.
 // With `drive: true` it also drives the robot: frontier exploration of the current level, or
 // a goal from `ramp_goal`, through cmd_vel (see Navigator).
+// With `checkpoint/dir` set it checkpoints its map every `checkpoint/period_s` and journals its
+// inputs, so that a follower killed mid-run and respawned goes on with the map it had.
+#include "multilevel_mapping/common/state_bytes.hpp"
 #include "multilevel_mapping/follower/node_config.hpp"
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/ros/link_ros.hpp"
+#include "multilevel_mapping/ros/node_checkpoint.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
@@ -30,7 +34,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <deque>
+#include <filesystem>
 #include <optional>
 #include <variant>
 
@@ -64,12 +70,34 @@ class FollowerNode {
     timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
     done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     // Deep queues: a mapper would rather lag than lose scans (a bag replayed fast, a busy CPU).
-    scan_sub_ = nh_.subscribe(topics::kScan, 1000, &FollowerNode::onScan, this);
-    odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &FollowerNode::onOdometry, this);
-    imu_sub_ = nh_.subscribe(topics::kImu, 2000, &FollowerNode::onImu, this);
-    status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &FollowerNode::onSimStatus, this);
-    if (config_.link.enabled) link_.emplace(nh_, config_.robot_id, config_.link);
+    scan_sub_ = subscribe<sensor_msgs::LaserScan>(topics::kScan, 1000, &FollowerNode::onScan);
+    odom_sub_ = subscribe<nav_msgs::Odometry>(topics::kOdom, 2000, &FollowerNode::onOdometry);
+    imu_sub_ = subscribe<sensor_msgs::Imu>(topics::kImu, 2000, &FollowerNode::onImu);
+    status_sub_ = subscribe<multilevel_mapping::SimStatus>(topics::kSimStatus, 1, &FollowerNode::onSimStatus);
     if (config_.drive) setUpDriving();
+    std::optional<checkpoint::Sections> resumed;
+    if (checkpoint_.enabled()) resumed = loadCheckpoint();
+    if (config_.link.enabled) {
+      link_.emplace(nh_, config_.robot_id, config_.link);
+      if (resumed) {
+        checkpoint_.loadPart(*resumed, "link", [this](bytes::Reader& in) { link_->loadState(in); });
+      }
+    }
+    if (checkpoint_.enabled()) resume(resumed.has_value());
+  }
+
+  /// At the end of the run (the simulator said done) the checkpoint is not needed any more.
+  void finish() {
+    if (!checkpoint_.enabled() || !final_stamp_) return;
+    if (link_ && link_->queue().size() > 0) {
+      ROS_WARN("[%s] %zu packets (%zu bytes) never reached the base station; they stay in %s",
+               config_.robot_id.c_str(), link_->queue().size(), link_->queue().bytesWaiting(),
+               config_.link.queue_dir.c_str());
+    } else if (queue_in_checkpoint_) {
+      std::error_code ignored;
+      std::filesystem::remove_all(config_.link.queue_dir, ignored);
+    }
+    checkpoint_.remove();
   }
 
  private:
@@ -78,6 +106,24 @@ class FollowerNode {
     std::string ns = nh_.getNamespace();
     ns.erase(std::remove(ns.begin(), ns.end(), '/'), ns.end());
     loadFollowerNodeConfig(params, ns.empty() ? "follower" : ns, config_);
+    checkpoint_.configure(config_.robot_id, config_.checkpoint);
+    // A resumed map needs the link queue it fed: without a folder of its own the queue lives in
+    // the checkpoint's.
+    if (checkpoint_.enabled() && config_.link.enabled && config_.link.queue_dir.empty()) {
+      config_.link.queue_dir = (std::filesystem::path(config_.checkpoint.dir) / kLinkQueueFolder).string();
+      queue_in_checkpoint_ = true;
+    }
+  }
+
+  // Every input goes through the journal (once the checkpoint folder is set): a restarted
+  // follower replays what came after its checkpoint.
+  template <typename Message>
+  ros::Subscriber subscribe(const std::string& topic, std::uint32_t queue,
+                            void (FollowerNode::*handle)(const boost::shared_ptr<const Message>&)) {
+    return nh_.subscribe<Message>(
+        topic, queue,
+        checkpoint_.journal().wrap<Message>(
+            topic, [this, handle](const boost::shared_ptr<const Message>& msg) { (this->*handle)(msg); }));
   }
 
   void onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
@@ -216,8 +262,10 @@ class FollowerNode {
     for (const SyncedScan& input : sync_.popReady()) {
       const auto start = std::chrono::steady_clock::now();
       const ScanResult result = mapper_->processScan(input);
-      timings_ms_.push_back(std::chrono::duration<double, std::milli>(
-                                std::chrono::steady_clock::now() - start).count());
+      if (!checkpoint_.replaying()) {  // replayed scans were timed before the crash
+        timings_ms_.push_back(std::chrono::duration<double, std::milli>(
+                                  std::chrono::steady_clock::now() - start).count());
+      }
       const ros::Time stamp(input.scan.stamp_s);
       last_stamp_ = stamp;
       publishPose(result, input, stamp);
@@ -241,12 +289,167 @@ class FollowerNode {
       publishFinalGridsIfDue();
       drive(result, stamp);  // before the acknowledgement: lockstep steps with this command
       acknowledge(stamp);
+      if (checkpoint_.enabled() && !checkpoint_.replaying() &&
+          (!last_checkpoint_stamp_ || (stamp - *last_checkpoint_stamp_).toSec() >= config_.checkpoint.period_s)) {
+        last_checkpoint_stamp_ = stamp;
+        writeCheckpoint();
+      }
     }
+  }
+
+  // --- Checkpoints -------------------------------------------------------------------------
+  // <dir>/follower.ckpt holds the mapper, the scan synchronizer, the gyro integrator, the
+  // node's bookkeeping and the link sender's as of a scan; <dir>/inputs.journal every message
+  // taken in since. The link queue (<dir>/link_queue unless link/queue_dir is set) holds what
+  // was queued for the base station, also since the checkpoint: the replay does not queue it
+  // twice (LinkSender::loadState).
+
+  /// The sections of the checkpoint to resume, or nothing (then the run starts empty).
+  std::optional<checkpoint::Sections> loadCheckpoint() {
+    std::optional<checkpoint::Sections> resumed;
+    const bool loaded = checkpoint_.load([this, &resumed](const checkpoint::Sections& sections,
+                                                          const std::string& where) {
+      loadCoreState(sections, where);
+      resumed = sections;
+    });
+    if (!loaded && queue_in_checkpoint_) {
+      // That queue belongs to the map not resumed: its packets must not reach this run's base station.
+      namespace fs = std::filesystem;
+      std::error_code error;
+      const fs::path queue = config_.link.queue_dir;
+      if (fs::exists(queue, error)) {
+        fs::remove_all(queue.string() + ".old", error);
+        fs::rename(queue, queue.string() + ".old", error);
+        ROS_WARN("[%s] link queue %s moved to %s.old with the checkpoint not resumed",
+                 config_.robot_id.c_str(), queue.c_str(), queue.c_str());
+      }
+    }
+    return resumed;
+  }
+
+  /// The mapper, synchronizer, gyro and node state, all or nothing (InputError: none changed).
+  void loadCoreState(const checkpoint::Sections& sections, const std::string& where) {
+    const auto reader = [&](const std::string& name) {
+      const auto section = sections.find(name);
+      if (section == sections.end()) throw InputError(where + ": no " + name + " section");
+      return bytes::Reader(section->second, where + " [" + name + "]");
+    };
+    bytes::Reader node_in = reader("node");
+    NodeState node = readNodeState(node_in);
+    FollowerMapperConfig mapper_config = config_.mapper;
+    if (node.T_base_lidar) mapper_config.T_base_lidar = *node.T_base_lidar;
+    FollowerMapper mapper(mapper_config);
+    bytes::Reader mapper_in = reader("mapper");
+    mapper.loadState(mapper_in);
+    ScanSynchronizer sync;
+    bytes::Reader sync_in = reader("sync");
+    sync.loadState(sync_in);
+    GyroYawIntegrator gyro;
+    bytes::Reader gyro_in = reader("gyro");
+    gyro.loadState(gyro_in);
+    config_.mapper = mapper_config;
+    lidar_mount_ = node.T_base_lidar.has_value();
+    mapper_.emplace(std::move(mapper));
+    sync_ = std::move(sync);
+    gyro_yaw_ = std::move(gyro);
+    final_stamp_ = node.final_stamp;
+    final_published_ = node.final_published;
+    last_stamp_ = node.last_stamp;
+    last_grid_publish_ = node.last_grid_publish;
+    last_ack_stamp_ = node.last_ack_stamp;
+    last_checkpoint_stamp_ = node.last_stamp;
+    reported_dropped_ = node.reported_dropped;
+    driving_stopped_ = node.driving_stopped;
+  }
+
+  /// Replays the journal, then writes the starting checkpoint and tells the simulator's
+  /// lockstep which frame was done last.
+  void resume(bool resumed) {
+    const std::size_t replayed = checkpoint_.replayJournal();
+    if (link_) link_->endReplay();
+    if (resumed) {
+      ROS_INFO("[%s] resumed from %s (sim time %.1f s) and %zu messages journaled since",
+               config_.robot_id.c_str(), checkpoint_.path().c_str(), last_stamp_.toSec(), replayed);
+    }
+    last_checkpoint_stamp_ = last_stamp_;
+    writeCheckpoint();  // the starting point; empties the journal
+    if (!resumed || !last_ack_stamp_) return;
+    // A simulator in lockstep may wait for a frame this node never got. Told which frame was
+    // done last, once every input is connected, it sends that frame again rather than waiting
+    // out its timeout.
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kReacknowledgeWaitS);
+    reacknowledge_timer_ = nh_.createWallTimer(ros::WallDuration(0.02), [this, deadline](const ros::WallTimerEvent&) {
+      const bool connected = done_pub_.getNumSubscribers() > 0 && scan_sub_.getNumPublishers() > 0 &&
+                             odom_sub_.getNumPublishers() > 0 && imu_sub_.getNumPublishers() > 0 &&
+                             (!link_ || link_->connected());
+      if (!connected && ros::WallTime::now() < deadline) return;
+      reacknowledge_timer_.stop();
+      if (link_) link_->sendFrame(*last_ack_stamp_, false);
+      publishFrameDone(*last_ack_stamp_);
+    });
+  }
+
+  void writeCheckpoint() {
+    using ros_checkpoint::NodeCheckpoint;
+    checkpoint::Sections sections;
+    NodeCheckpoint::addPart(sections, "node", [this](bytes::Writer& out) { writeNodeState(out); });
+    NodeCheckpoint::addPart(sections, "mapper", [this](bytes::Writer& out) { mapper_->saveState(out); });
+    NodeCheckpoint::addPart(sections, "sync", [this](bytes::Writer& out) { sync_.saveState(out); });
+    NodeCheckpoint::addPart(sections, "gyro", [this](bytes::Writer& out) { gyro_yaw_.saveState(out); });
+    if (link_) NodeCheckpoint::addPart(sections, "link", [this](bytes::Writer& out) { link_->saveState(out); });
+    if (const std::optional<double> ms = checkpoint_.write(std::move(sections))) {
+      checkpoint_timings_ms_.push_back(*ms);
+    }
+  }
+
+  struct NodeState {
+    std::optional<Pose3> T_base_lidar;  // known: the lidar mount was looked up
+    std::optional<ros::Time> final_stamp;
+    bool final_published = false;
+    ros::Time last_stamp, last_grid_publish;
+    std::optional<ros::Time> last_ack_stamp;
+    std::uint64_t reported_dropped = 0;
+    bool driving_stopped = false;
+  };
+
+  void writeNodeState(bytes::Writer& out) const {
+    using namespace ros_checkpoint;
+    out.header(kNodeStateMagic, kNodeStateFormat);
+    bytes::writeOptionalPose(out, lidar_mount_ ? std::optional<Pose3>(config_.mapper.T_base_lidar) : std::nullopt);
+    writeOptionalTime(out, final_stamp_);
+    out.u8(final_published_);
+    writeTime(out, last_stamp_);
+    writeTime(out, last_grid_publish_);
+    writeOptionalTime(out, last_ack_stamp_);
+    out.u64(reported_dropped_);
+    out.u8(driving_stopped_);
+  }
+
+  static NodeState readNodeState(bytes::Reader& in) {
+    using namespace ros_checkpoint;
+    in.expectHeader(kNodeStateMagic, kNodeStateFormat, "follower node state");
+    NodeState state;
+    state.T_base_lidar = bytes::readOptionalPose<Pose3>(in, "lidar mount");
+    state.final_stamp = readOptionalTime(in);
+    state.final_published = bytes::readFlag(in, "final grids published");
+    state.last_stamp = readTime(in);
+    state.last_grid_publish = readTime(in);
+    state.last_ack_stamp = readOptionalTime(in);
+    state.reported_dropped = in.u64();
+    state.driving_stopped = bytes::readFlag(in, "driving stopped");
+    return state;
   }
 
   /// Tells the simulator's lockstep that the frame at `stamp` was consumed.
   void acknowledge(const ros::Time& stamp) {
+    last_ack_stamp_ = stamp;
+    // A replayed frame was acknowledged before the crash; resume() acknowledges the last.
+    if (checkpoint_.replaying()) return;
     if (link_) link_->sendFrame(stamp);  // the frame's packets go out before it is done
+    publishFrameDone(stamp);
+  }
+
+  void publishFrameDone(const ros::Time& stamp) {
     std_msgs::Header done;
     done.stamp = stamp;
     done.frame_id = ros::this_node::getName();
@@ -300,6 +503,15 @@ class FollowerNode {
       timing_pub_.publish(timing);
       timings_ms_.clear();
     }
+    if (!checkpoint_timings_ms_.empty()) {
+      multilevel_mapping::Timing timing;
+      timing.header.stamp = last_stamp_;
+      timing.robot_id = config_.robot_id;
+      timing.module = "follower_checkpoint";
+      timing.samples_ms.assign(checkpoint_timings_ms_.begin(), checkpoint_timings_ms_.end());
+      timing_pub_.publish(timing);
+      checkpoint_timings_ms_.clear();
+    }
   }
 
   /// M^i of one level as x y z (z: the level's height) and `level`, in the follower's map frame.
@@ -333,7 +545,7 @@ class FollowerNode {
     cmd_vel_pub_ = nh_.advertise<geometry_msgs::Twist>(topics::kCmdVel, 10);
     plan_pub_ = nh_.advertise<nav_msgs::Path>(topics::kPlan, 1, true);
     navigation_state_pub_ = nh_.advertise<std_msgs::String>(topics::kNavigationState, 10, true);
-    ramp_goal_sub_ = nh_.subscribe(topics::kRampGoal, 10, &FollowerNode::onRampGoal, this);
+    ramp_goal_sub_ = subscribe<geometry_msgs::PoseStamped>(topics::kRampGoal, 10, &FollowerNode::onRampGoal);
   }
 
   /// One navigation step at the scan's pose estimate, on the grid of the level it was mapped
@@ -388,6 +600,7 @@ class FollowerNode {
   }
 
   void publishCommand(const VelocityCommand& command) {
+    if (checkpoint_.replaying()) return;  // commands of the past
     geometry_msgs::Twist twist;
     twist.linear.x = command.linear_mps;
     twist.angular.z = command.angular_radps;
@@ -444,8 +657,20 @@ class FollowerNode {
 
   // ---- end of driving ----
 
+  static constexpr char kLinkQueueFolder[] = "link_queue";
+  static constexpr char kNodeStateMagic[4] = {'M', 'L', 'F', 'N'};
+  static constexpr std::uint32_t kNodeStateFormat = 1;
+  static constexpr double kReacknowledgeWaitS = 5.0;  // for the simulator to hear frame_done again [s]
+
   ros::NodeHandle nh_;
   FollowerNodeConfig config_;
+  // Before every subscriber that writes to its journal.
+  ros_checkpoint::NodeCheckpoint checkpoint_{"follower.ckpt"};
+  bool queue_in_checkpoint_ = false;  // link/queue_dir was empty: the queue is in checkpoint/dir
+  std::optional<ros::Time> last_checkpoint_stamp_;
+  std::optional<ros::Time> last_ack_stamp_;
+  std::vector<double> checkpoint_timings_ms_;
+  ros::WallTimer reacknowledge_timer_;
   std::optional<FollowerMapper> mapper_;
   ScanSynchronizer sync_;
   GyroYawIntegrator gyro_yaw_;
@@ -480,9 +705,12 @@ class FollowerNode {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "follower");
+  // Line by line to roslaunch: a node killed mid-run keeps its last log lines.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   try {
     mlm::follower::FollowerNode node{ros::NodeHandle(), ros::NodeHandle("~")};
     ros::spin();
+    node.finish();
   } catch (const mlm::InputError& e) {
     ROS_FATAL("follower: %s", e.what());
     return 1;

@@ -19,6 +19,7 @@ void loadFollowerNodeConfig(ConfigReader& reader, const std::string& default_rob
   reader.get("ramp_goal_drive_through_m", config.ramp_goal_drive_through_m);
   reader.getSection("navigation", config.navigation, loadNavigationConfig);
   reader.getSection("link", config.link, link::loadLinkSenderConfig);
+  reader.getSection("checkpoint", config.checkpoint, checkpoint::loadCheckpointConfig);
   reader.rejectUnknownKeys();
   if (!(config.publish_period_s > 0.0)) reader.fail("publish_period_s", "must be positive");
   if (!(config.ramp_goal_drive_through_m >= 0.0)) {

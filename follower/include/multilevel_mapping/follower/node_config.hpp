@@ -2,6 +2,7 @@
 // ROS-free so that a unit test can load the shipped file.
 #pragma once
 
+#include "multilevel_mapping/common/checkpoint_config.hpp"
 #include "multilevel_mapping/common/link_config.hpp"
 #include "multilevel_mapping/follower/follower_mapper.hpp"
 #include "multilevel_mapping/follower/navigator.hpp"
@@ -26,6 +27,10 @@ struct FollowerNodeConfig {
   double ramp_goal_drive_through_m = 7.0;
   NavigationConfig navigation;    ///< section `navigation`
   link::LinkSenderConfig link;    ///< section `link`: grids and poses to the base station
+  /// Section `checkpoint`: the map, the scan synchronizer and the link's bookkeeping, so that a
+  /// follower killed mid-run (and respawned) goes on with its map. Not the navigator: with
+  /// `drive: true` a restarted follower plans afresh.
+  checkpoint::CheckpointConfig checkpoint;
 };
 
 /// Reads every key; `default_robot_id` is used when `robot_id` is absent. Throws InputError on
