@@ -91,6 +91,30 @@ TEST(InputJournal, ARestartedNodeReplaysWhatCameSinceItsCheckpointInOrder) {
   EXPECT_TRUE(after_checkpoint.seen.empty());
 }
 
+TEST(InputJournal, AJournalOfTheCheckpointBeforeTheResumedOneIsNotReplayed) {
+  const std::string path = freshJournal("generation");
+  {
+    Node node;
+    node.journal.open(path, nullptr, 4);
+    node.journal.clear(4);  // checkpoint 4 holds everything so far
+    node.text("after 4");
+    // Checkpoint 5 is written, and the node dies before it empties the journal.
+  }
+  {
+    Node restarted;
+    std::string problem;
+    EXPECT_EQ(restarted.journal.open(path, &problem, 5), 0u);  // checkpoint 5 has "after 4"
+    EXPECT_TRUE(has(problem, path + " follows checkpoint 4, not the one resumed (5)")) << problem;
+    EXPECT_TRUE(restarted.seen.empty());
+    restarted.text("after 5");
+  }
+  Node again;  // resumed from checkpoint 5 once more: what came after it is replayed
+  std::string problem;
+  EXPECT_EQ(again.journal.open(path, &problem, 5), 1u);
+  EXPECT_EQ(problem, "");
+  EXPECT_EQ(again.seen, (std::vector<std::string>{"replayed after 5"}));
+}
+
 TEST(InputJournal, ATornLastRecordIsDroppedAndWhatFollowsItIsKept) {
   const std::string path = freshJournal("torn");
   {

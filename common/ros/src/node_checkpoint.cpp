@@ -15,6 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 constexpr char kJournalFile[] = "inputs.journal";
 constexpr char kRunSection[] = "run";
+constexpr char kGenerationSection[] = "generation";
 }  // namespace
 
 std::string runId() {
@@ -80,7 +81,13 @@ bool NodeCheckpoint::load(
         if (saved_run != runId()) {
           moveAside("it is of another run: /run_id " + saved_run + ", now " + runId());
         } else {
+          std::uint64_t generation = 0;
+          if (const auto it = sections.find(kGenerationSection); it != sections.end()) {
+            bytes::Reader in(it->second, path() + " [generation]");
+            generation = in.u64();
+          }
           apply(sections, path());
+          generation_ = generation;
           resumed = true;
         }
       } catch (const InputError& e) {
@@ -112,7 +119,7 @@ std::size_t NodeCheckpoint::replayJournal() {
   const fs::path journal = fs::path(config_.dir) / kJournalFile;
   try {
     std::string problem;
-    const std::size_t replayed = journal_.open(journal.string(), &problem);
+    const std::size_t replayed = journal_.open(journal.string(), &problem, generation_);
     if (!problem.empty()) ROS_WARN("%s: %s", node_.c_str(), problem.c_str());
     return replayed;
   } catch (const InputError& e) {
@@ -136,6 +143,10 @@ std::optional<double> NodeCheckpoint::write(checkpoint::Sections sections) {
   const auto start = std::chrono::steady_clock::now();
   const std::string run_id = runId();
   sections[kRunSection] = checkpoint::Bytes(run_id.begin(), run_id.end());
+  const std::uint64_t generation = generation_ + 1;
+  addPart(sections, kGenerationSection, [generation](bytes::Writer& out) { out.u64(generation); });
+  std::error_code error;
+  fs::create_directories(config_.dir, error);  // again, should someone have removed it
   try {
     checkpoint::writeCheckpoint(path(), sections);
   } catch (const InputError& e) {
@@ -143,7 +154,10 @@ std::optional<double> NodeCheckpoint::write(checkpoint::Sections sections) {
                        node_.c_str(), e.what());
     return std::nullopt;
   }
-  journal_.clear();
+  // A crash here leaves the new checkpoint with the journal of the one before: the generation
+  // at its start tells the restarted node not to replay it.
+  generation_ = generation;
+  journal_.clear(generation);
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 

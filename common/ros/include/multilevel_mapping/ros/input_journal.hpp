@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 
 namespace mlm::ros_journal {
@@ -37,11 +38,14 @@ class InputJournal {
   /// Replays the journal at `path` through the wrapped handlers, oldest first, then appends to
   /// it. Returns how many messages were replayed. A torn last record (the node died while
   /// writing it) is dropped with the warning put in `*problem`; a record of a topic not wrapped
-  /// or whose bytes are not its message is skipped and named there too. Throws InputError when
-  /// the file is not a journal or cannot be opened.
-  std::size_t open(const std::string& path, std::string* problem);
-  /// Empties the journal: a checkpoint now holds what it had.
-  void clear();
+  /// or whose bytes are not its message is skipped and named there too. With `generation`
+  /// (the checkpoint's), a journal started by clear() for another one is not replayed: the node
+  /// died after writing a checkpoint and before emptying the journal, which the checkpoint then
+  /// holds already. Throws InputError when the file is not a journal or cannot be opened.
+  std::size_t open(const std::string& path, std::string* problem,
+                   std::optional<std::uint64_t> generation = std::nullopt);
+  /// Empties the journal: checkpoint `generation` now holds what it had.
+  void clear(std::uint64_t generation = 0);
   /// True while open() replays: the handlers may skip what only a live message needs.
   bool replaying() const { return replaying_; }
 

@@ -67,6 +67,8 @@ class NodeCheckpoint {
   checkpoint::CheckpointConfig config_;
   std::string file_;
   ros_journal::InputJournal journal_;
+  /// Of the checkpoint last written or resumed; the journal starts with it (see InputJournal).
+  std::uint64_t generation_ = 0;
 };
 
 /// The ROS master's run (roslaunch sets /run_id when it starts the master): a respawned node,
