@@ -469,6 +469,99 @@ TEST(Navigator, BlacklistsAFrontierItReachesWithoutClearing) {
   EXPECT_LT((pose.translation() - navigator.blacklist().front()).norm(), 0.15);
 }
 
+// Two navigators given the same grids and poses give the same commands, to the bit.
+void expectSameDriving(Navigator& live, Navigator& restored, OccupancyGrid& map, const World& world,
+                       Pose2 pose, int from_step, int steps, bool sense) {
+  OccupancyGrid map_copy = map;
+  for (int step = from_step; step < from_step + steps; ++step) {
+    if (sense) senseInto(world, pose, map);
+    const NavigationOutput a = live.update(map, pose, step * 0.1);
+    const NavigationOutput b = restored.update(map, pose, step * 0.1);
+    ASSERT_EQ(a.command.linear_mps, b.command.linear_mps) << step;
+    ASSERT_EQ(a.command.angular_radps, b.command.angular_radps) << step;
+    ASSERT_EQ(a.state, b.state) << step;
+    ASSERT_EQ(live.path().points_in_map, restored.path().points_in_map) << step;
+    pose = integrate(pose, a.command, 0.1);
+  }
+  EXPECT_EQ(live.blacklist(), restored.blacklist());
+}
+
+TEST(NavigatorState, ARestoredNavigatorExploresAsTheLiveOne) {
+  // Saved while exploring the first room and again after the doorway: the same commands after.
+  for (const int saved_at : {80, 260}) {
+    const World world = twoRooms(Vector2(1.0, 1.0));
+    OccupancyGrid map(world.truth.resolution(), 250, 250, makePose2(1.5, -6.5, 0.5));
+    Navigator live(worldConfig());
+    Pose2 pose = makePose2(1.0, 1.0, 0.3);
+    for (int step = 0; step < saved_at; ++step) {
+      senseInto(world, pose, map);
+      pose = integrate(pose, live.update(map, pose, step * 0.1).command, 0.1);
+    }
+    bytes::Writer out;
+    live.saveState(out);
+    Navigator restored(worldConfig());
+    bytes::Reader in(out.data(), "navigator state");
+    restored.loadState(in);
+    EXPECT_EQ(in.left(), 0u);
+    expectSameDriving(live, restored, map, world, pose, saved_at, 300, true);
+  }
+}
+
+TEST(NavigatorState, ARestoredNavigatorKeepsItsBlacklist) {
+  // The map of BlacklistsAFrontierItReachesWithoutClearing: without its blacklist a restored
+  // navigator would drive back to the frontier it gave up.
+  OccupancyGrid grid = freeGrid(0.05, 100, 100);
+  fill(grid, 70, 70, 99, 99, 0.0f);
+  const World world{grid, CellIndex(20, 20)};
+  Navigator live;
+  Pose2 pose = makePose2(1.0, 1.0, 0.0);
+  int step = 0;
+  for (; step < 1000 && live.blacklist().empty(); ++step) {
+    pose = integrate(pose, live.update(grid, pose, step * 0.1).command, 0.1);
+  }
+  ASSERT_EQ(live.blacklist().size(), 1u);
+  bytes::Writer out;
+  live.saveState(out);
+  Navigator restored;
+  bytes::Reader in(out.data(), "navigator state");
+  restored.loadState(in);
+  expectSameDriving(live, restored, grid, world, pose, step, 100, false);
+}
+
+TEST(NavigatorState, ARestoredNavigatorDrivesThroughAsTheLiveOneAndBadBytesChangeNothing) {
+  const World world = twoRooms(Vector2(1.0, 1.0));
+  Navigator live(worldConfig());
+  live.setGoal(makePose2(6.5, 3.0, 0.0), 1.0);
+  Pose2 pose = makePose2(1.0, 1.0, M_PI);
+  int step = 0;
+  for (; step < 3000; ++step) {  // until it drives through, past the goal
+    const NavigationOutput out = live.update(world.truth, pose, step * 0.1);
+    pose = integrate(pose, out.command, 0.1);
+    if (out.state == NavigationState::kDrivingThrough) break;
+  }
+  ASSERT_LT(step, 3000);
+  bytes::Writer out;
+  live.saveState(out);
+  Navigator restored(worldConfig());
+  restored.setGoal(makePose2(1.0, 1.0, 0.0));  // what a bad state must leave as it is
+  for (std::size_t cut = 0; cut < out.data().size(); cut += 11) {
+    bytes::Reader part(out.data().data(), cut, "navigator state");
+    EXPECT_TRUE(test::has(test::inputErrorOf([&] { restored.loadState(part); }), "navigator state: byte "))
+        << cut;
+  }
+  std::vector<std::uint8_t> bad_state = out.data();
+  bad_state[8 + 1 + 6 * 8 + 8] = 99;  // the navigation state: no such one
+  bytes::Reader bad(bad_state, "navigator state");
+  EXPECT_TRUE(test::has(test::inputErrorOf([&] { restored.loadState(bad); }), "navigation state 99 is none"));
+  EXPECT_TRUE(restored.hasGoal());
+  EXPECT_TRUE(restored.path().points_in_map.empty());
+  bytes::Reader in(out.data(), "navigator state");
+  restored.loadState(in);
+  OccupancyGrid map = world.truth;
+  expectSameDriving(live, restored, map, world, pose, step + 1, 60, false);
+  EXPECT_FALSE(restored.hasGoal());  // drove through and finished the goal
+}
+
 TEST(NavigationConfig, LoadsSectionsAndRejectsUnknownKeys) {
   NavigationConfig config;
   ConfigReader good = ConfigReader::fromString(

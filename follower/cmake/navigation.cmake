@@ -7,6 +7,7 @@ add_library(mlm_navigation STATIC
   src/path_trace.cpp
   src/path_follower.cpp
   src/navigator.cpp
+  src/navigation_state.cpp
   src/navigation_config.cpp)
 target_include_directories(mlm_navigation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_navigation PUBLIC mlm_common)

@@ -299,7 +299,7 @@ class FollowerNode {
 
   // --- Checkpoints -------------------------------------------------------------------------
   // <dir>/follower.ckpt holds the mapper, the scan synchronizer, the gyro integrator, the
-  // node's bookkeeping and the link sender's as of a scan; <dir>/inputs.journal every message
+  // navigator (drive: true), the node's bookkeeping and the link sender's as of a scan; <dir>/inputs.journal every message
   // taken in since. The link queue (<dir>/link_queue unless link/queue_dir is set) holds what
   // was queued for the base station, also since the checkpoint: the replay does not queue it
   // twice (LinkSender::loadState).
@@ -327,7 +327,8 @@ class FollowerNode {
     return resumed;
   }
 
-  /// The mapper, synchronizer, gyro and node state, all or nothing (InputError: none changed).
+  /// The mapper, synchronizer, gyro, navigator and node state, all or nothing (InputError: none
+  /// changed). The plan and navigation state are published again at the next scan (latched).
   void loadCoreState(const checkpoint::Sections& sections, const std::string& where) {
     const auto reader = [&](const std::string& name) {
       const auto section = sections.find(name);
@@ -347,11 +348,18 @@ class FollowerNode {
     GyroYawIntegrator gyro;
     bytes::Reader gyro_in = reader("gyro");
     gyro.loadState(gyro_in);
+    std::optional<Navigator> navigator;
+    if (navigator_) {  // drive: true
+      navigator.emplace(config_.navigation);
+      bytes::Reader navigator_in = reader("navigator");
+      navigator->loadState(navigator_in);
+    }
     config_.mapper = mapper_config;
     lidar_mount_ = node.T_base_lidar.has_value();
     mapper_.emplace(std::move(mapper));
     sync_ = std::move(sync);
     gyro_yaw_ = std::move(gyro);
+    if (navigator) navigator_ = std::move(navigator);
     final_stamp_ = node.final_stamp;
     final_published_ = node.final_published;
     last_stamp_ = node.last_stamp;
@@ -397,6 +405,9 @@ class FollowerNode {
     NodeCheckpoint::addPart(sections, "sync", [this](bytes::Writer& out) { sync_.saveState(out); });
     NodeCheckpoint::addPart(sections, "gyro", [this](bytes::Writer& out) { gyro_yaw_.saveState(out); });
     if (link_) NodeCheckpoint::addPart(sections, "link", [this](bytes::Writer& out) { link_->saveState(out); });
+    if (navigator_) {
+      NodeCheckpoint::addPart(sections, "navigator", [this](bytes::Writer& out) { navigator_->saveState(out); });
+    }
     if (const std::optional<double> ms = checkpoint_.write(std::move(sections))) {
       checkpoint_timings_ms_.push_back(*ms);
     }

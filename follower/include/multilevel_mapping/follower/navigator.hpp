@@ -3,6 +3,7 @@
 // along it (up the ramp). Output is a cmd_vel per step. ROS-free.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/follower/frontiers.hpp"
 #include "multilevel_mapping/follower/path_follower.hpp"
@@ -67,6 +68,13 @@ class Navigator {
   const std::vector<Frontier>& frontiers() const { return frontiers_; }
   const std::vector<Vector2>& blacklist() const { return blacklist_in_map_; }
   const NavigationConfig& config() const { return config_; }
+
+  /// The goal, the state, the target and the path being followed, the blacklist and the
+  /// replanning and progress clocks, for a checkpoint: a navigator with the same config that
+  /// loads it gives the same commands on the same grids and poses (frontiers() is empty until
+  /// it plans again). loadState throws InputError (changing nothing) on bad bytes.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
 
  private:
   struct Goal {

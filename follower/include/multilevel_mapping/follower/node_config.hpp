@@ -27,9 +27,9 @@ struct FollowerNodeConfig {
   double ramp_goal_drive_through_m = 7.0;
   NavigationConfig navigation;    ///< section `navigation`
   link::LinkSenderConfig link;    ///< section `link`: grids and poses to the base station
-  /// Section `checkpoint`: the map, the scan synchronizer and the link's bookkeeping, so that a
-  /// follower killed mid-run (and respawned) goes on with its map. Not the navigator: with
-  /// `drive: true` a restarted follower plans afresh.
+  /// Section `checkpoint`: the map, the scan synchronizer, the navigator and the link's
+  /// bookkeeping, so that a follower killed mid-run (and respawned) goes on with its map and
+  /// its way.
   checkpoint::CheckpointConfig checkpoint;
 };
 

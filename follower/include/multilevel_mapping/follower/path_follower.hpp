@@ -2,6 +2,7 @@
 // cmd_vel: a linear and an angular speed. ROS-free.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/follower/grid_planner.hpp"
 
 #include <optional>
@@ -63,6 +64,11 @@ class PathFollower {
   /// not traversable, or leaves the grid. While the robot itself stands in an obstacle's
   /// inflation, lethal cells no closer to the obstacle than its own do not block (escaping).
   FollowResult update(const Pose2& T_map_base, const CostMap& cost_map);
+
+  /// The path and the progress along it, for a checkpoint: loaded, the follower goes on where it
+  /// was. loadState throws InputError (changing nothing) on bad bytes.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
 
  private:
   void advanceProgress(const Vector2& position_in_map);
