@@ -5,7 +5,9 @@
 # since, its link queue (on disk) sends what the base station has not acknowledged, and the
 # simulator sends the frame it missed again. Against the same run without crashes: the merged
 # maps the same cell for cell, every one of the follower's poses the same to the bit, the queue
-# empty at the end, no lockstep timeout waited out, the finished run's checkpoint gone. Then a
+# empty at the end, no lockstep timeout waited out, the finished run's checkpoint gone. The
+# same on explore_rooms, where the follower drives itself (drive:=true): killed at 80 s and
+# 170 s it must resume its navigation too, and drive and map as without crashes. Then a
 # run that finds a follower checkpoint it cannot use, and a link queue beside it: it must say
 # so, move both aside and start empty.
 #   tests/follower_crash_test.sh <build folder>
@@ -21,6 +23,8 @@ source "${here}/demo_runs.sh"
 
 run_demo reference - - link:=true
 run_demo crashed /follower/follower_node "105 203" link:=true
+run_demo explore_reference - - link:=true world:=explore_rooms drive:=true
+run_demo explore_crashed /follower/follower_node "80 170" link:=true world:=explore_rooms drive:=true
 mkdir -p "${work}/unusable/checkpoint_follower/link_queue"
 echo "not a checkpoint" > "${work}/unusable/checkpoint_follower/follower.ckpt"
 echo "7" > "${work}/unusable/checkpoint_follower/link_queue/next_seq"
@@ -73,6 +77,20 @@ check("sent no acknowledgement" not in log, "  and waited out no lockstep timeou
 link = runs["crashed"]["link"]["follower"]
 check(link["queued_at_end"] == 0, "the follower's queue is empty at the end")
 check(not os.path.exists(f"{work}/crashed/checkpoint_follower"), "the finished run's checkpoint is removed")
+for run in ("explore_reference", "explore_crashed"):
+    check(os.path.exists(f"{work}/{run}/report.json"), f"{run} run wrote its report (log: {work}/{run}.log)")
+explore_log = open(f"{work}/explore_crashed.log").read()
+explore_kills = open(f"{work}/explore_crashed_kills.log").read()
+check(explore_kills.count("is back") == 2 and
+      len(re.findall(r"\[follower\] resumed from \S+follower\.ckpt", explore_log)) == 2,
+      "explore_rooms, driving itself: killed twice, resumed twice")
+explore_reference = json.load(open(f"{work}/explore_reference/report.json"))["robots"]["follower"]
+for level in explore_reference["levels_visited"]:
+    a = open(f"{work}/explore_reference/map_level_{level}.pgm", "rb").read()
+    b = open(f"{work}/explore_crashed/map_level_{level}.pgm", "rb").read()
+    check(a == b, f"  merged map level {level} equals the run without crashes cell for cell")
+check(lines("explore_crashed", "estimate") == lines("explore_reference", "estimate"),
+      f"  all {len(lines('explore_reference', 'estimate')) - 1} poses the same to the bit: it drove the same way")
 unusable = open(f"{work}/unusable.log").read()
 check(re.search(r"follower: checkpoint unusable: \S+follower\.ckpt: ", unusable) is not None,
       "a follower checkpoint that is not one: an error naming it")
