@@ -3,7 +3,9 @@
 # of sim time, on two_level_ramp with the follower's grids and poses over the lossy link. The
 # launch restarts it; it resumes from its checkpoint and replays the inputs journaled since.
 # Against the same run without crashes: the merged maps must be the same cell for cell, every
-# pose over the link there, the link's queue empty, and the localization's ATE within 5 cm.
+# pose over the link there, the link's queue empty, and the localization's ATE within 5 cm. Both
+# runs ask for a global localization of the follower at 102 s, between the checkpoint at 100 s
+# and the kill at 105 s: the journal must replay that call too.
 # Then runs that find an unusable checkpoint, and one of another run (/run_id): each must say
 # so, move it aside and start empty.
 #   tests/base_station_crash_test.sh <build folder>
@@ -24,9 +26,9 @@ source "${here}/demo_runs.sh"
     sleep 0.5
   done ) &
 copier=$!
-run_demo reference - - link:=true
+DEMO_CALL="/follower/global_localization 102" run_demo reference - - link:=true
 wait "${copier}" || true
-run_demo crashed /base_station "105 203" link:=true
+DEMO_CALL="/follower/global_localization 102" run_demo crashed /base_station "105 203" link:=true
 # A new launch (another ROS master, so another /run_id) must not resume the last run.
 mkdir -p "${work}/new_launch/checkpoint"
 cp "${work}/other_run.ckpt" "${work}/new_launch/checkpoint/base_station.ckpt"
@@ -75,6 +77,14 @@ for level in reference["levels_visited"]:
     a = open(f"{work}/reference/map_level_{level}.pgm", "rb").read()
     b = open(f"{work}/crashed/map_level_{level}.pgm", "rb").read()
     check(a == b, f"merged map level {level} equals the run without crashes cell for cell")
+def global_events(run):
+    events = runs[run].get("localization", {}).get("events", [])
+    return [e["at_s"] for e in events if e["kind"] == "global"]
+# When the call is taken in, between which scans, varies from run to run: not the same instant.
+check(len(global_events("reference")) == 1 and len(global_events("crashed")) == 1 and
+      102.0 <= global_events("crashed")[0] <= 103.0,
+      f"the global localization asked for at 102 s, replayed from the journal: at {global_events('crashed')} s, "
+      f"without crashes at {global_events('reference')} s")
 link = runs["crashed"]["link"]["follower"]
 check(link["queued_at_end"] == 0, "the follower's queue is empty at the end")
 def tracking_rmse(run):

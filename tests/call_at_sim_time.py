@@ -8,8 +8,10 @@ A service that is not there in time, or answers success: false, is an error in t
 non-zero exit, so the test that relies on it fails on its missing event rather than on a guess.
 """
 import sys
+import time
 
 import rospy
+from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 
@@ -18,8 +20,12 @@ def main():
     service = rospy.get_param("~service")
     at_s = float(rospy.get_param("~at_s"))
     wait_s = float(rospy.get_param("~wait_s", 30.0))
-    while not rospy.is_shutdown() and rospy.Time.now().to_sec() < at_s:
-        rospy.sleep(0.05)
+    # /clock itself rather than rospy's time: a node started beside roslaunch may come up before
+    # /use_sim_time is set.
+    now = {"t": 0.0}
+    rospy.Subscriber("/clock", Clock, lambda m: now.update(t=m.clock.to_sec()), queue_size=1)
+    while not rospy.is_shutdown() and now["t"] < at_s:
+        time.sleep(0.001)
     if rospy.is_shutdown():
         return 0
     try:
@@ -31,8 +37,8 @@ def main():
     if not answer.success:
         rospy.logerr("call_at_sim_time: %s refused: %s", service, answer.message)
         return 1
-    rospy.loginfo("call_at_sim_time: %s called at sim time %.2f s: %s", service,
-                  rospy.Time.now().to_sec(), answer.message)
+    rospy.loginfo("call_at_sim_time: %s called at sim time %.2f s: %s", service, now["t"],
+                  answer.message)
     return 0
 
 

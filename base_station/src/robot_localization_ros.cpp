@@ -6,6 +6,7 @@
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
+#include <boost/make_shared.hpp>
 #include <geometry_msgs/PoseArray.h>
 #include <std_msgs/Int32.h>
 
@@ -62,6 +63,8 @@ RobotLocalizationRos::RobotLocalizationRos(ros::NodeHandle& nh, const std::strin
   pose_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>(ns + topics::kPose, 10);
   particles_pub_ = nh.advertise<geometry_msgs::PoseArray>(ns + topics::kParticles, 2);
   level_pub_ = nh.advertise<std_msgs::Int32>(ns + topics::kLevel, 10, true);
+  request_global_ = journal.wrap<std_msgs::Empty>(
+      ns + topics::kGlobalLocalization, [this](const auto&) { localizer_.requestGlobalLocalization(); });
   global_srv_ = nh.advertiseService(ns + topics::kGlobalLocalization,
                                     &RobotLocalizationRos::onGlobalLocalization, this);
   if (config.localization.global_without_start_pose) localizer_.requestGlobalLocalization();
@@ -146,7 +149,7 @@ void RobotLocalizationRos::onInitialPose(const geometry_msgs::PoseWithCovariance
 
 bool RobotLocalizationRos::onGlobalLocalization(std_srvs::Trigger::Request&,
                                                 std_srvs::Trigger::Response& response) {
-  localizer_.requestGlobalLocalization();
+  request_global_(boost::make_shared<const std_msgs::Empty>());
   response.success = true;
   response.message = "global localization at the next scan that finds a map";
   return true;

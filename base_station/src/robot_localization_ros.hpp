@@ -14,6 +14,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/LaserScan.h>
+#include <std_msgs/Empty.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
@@ -86,6 +87,8 @@ class RobotLocalizationRos {
   ros::Subscriber scan_sub_, odom_sub_, imu_sub_, initial_pose_sub_;
   ros::Publisher pose_pub_, particles_pub_, level_pub_;
   ros::ServiceServer global_srv_;
+  // A call of the service, as a journaled message: a restarted base station replays it in order.
+  boost::function<void(const std_msgs::Empty::ConstPtr&)> request_global_;
 };
 
 }  // namespace mlm::base_station
