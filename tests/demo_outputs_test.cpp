@@ -269,8 +269,11 @@ int main(int argc, char** argv) {
   private_nh.param("max_tracking_ate_xy_m", g_params.max_tracking_ate_xy_m,
                    g_params.max_tracking_ate_xy_m);
   // A report left by an earlier run would pass for this one's: start from an empty folder. The
-  // base station writes nothing before the run ends, so this races with nothing.
+  // nodes write nothing there before the run ends but their checkpoint folders, which they
+  // made already (and which the run's own /run_id keeps from being resumed by another run).
   std::error_code ignored;
-  fs::remove_all(g_params.output_dir, ignored);
+  for (const auto& entry : fs::directory_iterator(g_params.output_dir, ignored)) {
+    if (entry.path().filename().string().rfind("checkpoint", 0) != 0) fs::remove_all(entry.path(), ignored);
+  }
   return RUN_ALL_TESTS();
 }
