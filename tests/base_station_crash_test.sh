@@ -10,15 +10,8 @@
 # so, move it aside and start empty.
 #   tests/base_station_crash_test.sh <build folder>
 set -euo pipefail
-export MLM_BUILD_DIR="$1"
-source "$(dirname "${BASH_SOURCE[0]}")/../scripts/env.sh"
-work="$(realpath -m "${MLM_BUILD_DIR}")/base_station_crash_test"  # absolute: nodes run in ROS_HOME
-rm -rf "${work}"
-mkdir -p "${work}"
-export ROS_HOME="${work}/ros"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-
-source "${here}/demo_runs.sh"
+source "${here}/demo_runs.sh" "$1" base_station_crash_test
 
 # While the reference runs, keep a copy of its checkpoint: a valid one, of another run.
 ( while [ ! -f "${work}/reference/report.json" ]; do
@@ -38,33 +31,20 @@ mkdir -p "${work}/unusable/checkpoint"
 echo "not a checkpoint" > "${work}/unusable/checkpoint/base_station.ckpt"
 run_demo unusable - - link:=true
 
-/usr/bin/python3 - "${work}" <<'PY'
-import json, os, re, sys
+/usr/bin/python3 - "${work}" "${here}" <<'PY'
+import os, re, sys
 work = sys.argv[1]
-ok = True
-def check(condition, what):
-    global ok
-    print(("ok:   " if condition else "FAIL: ") + what)
-    ok = ok and condition
-runs = {}
-for run in ("reference", "crashed"):
-    path = f"{work}/{run}/report.json"
-    check(os.path.exists(path), f"{run} run wrote its report (log: {work}/{run}.log)")
-    if not os.path.exists(path):
-        sys.exit(1)
-    runs[run] = json.load(open(path))
-kills = open(f"{work}/crashed_kills.log").read()
-print("      " + kills.strip().replace("\n", "\n      "))
-check(kills.count("killed /base_station") == 2 and kills.count("is back") == 2,
-      "the base station was killed twice and came back twice")
-log = open(f"{work}/crashed.log").read()
-resumes = re.findall(r"resumed from \S+ \(sim time [0-9.]+ s\) and [0-9]+ messages journaled since", log)
-print("      " + "\n      ".join(resumes))
-check(len(resumes) == 2, "it resumed from its checkpoint both times")
+sys.path.insert(0, sys.argv[2])
+from demo_checks import DemoChecks
+checks = DemoChecks(work)
+check = checks.check
+runs = {run: checks.report(run) for run in ("reference", "crashed")}
+checks.kills("crashed", "/base_station", 2)
+checks.resumes("crashed", r"resumed from \S+ \(sim time [0-9.]+ s\) and [0-9]+ messages journaled since", 2,
+               "it resumed from its checkpoint both times")
 reference = runs["reference"]["robots"]["follower"]
 crashed = runs["crashed"]["robots"]["follower"]
-def lines(run, name):
-    return open(f"{work}/{run}/trajectories/follower_{name}.tum").read().splitlines()
+lines = lambda run, name: checks.lines(run, "follower", name)
 check(lines("crashed", "estimate") == lines("reference", "estimate"),
       f"all {len(lines('reference', 'estimate')) - 1} of the follower's poses, the same to the bit")
 # What the robots send straight to the base station (ground truth, scans) while it is dead is
@@ -73,10 +53,7 @@ for name in ("ground_truth", "localization"):
     lost = len(lines("reference", name)) - len(lines("crashed", name))
     check(0 <= lost <= 6, f"{name}: {lost} samples lost while it was dead")
 check(crashed["levels_visited"] == reference["levels_visited"], f"levels {crashed['levels_visited']}")
-for level in reference["levels_visited"]:
-    a = open(f"{work}/reference/map_level_{level}.pgm", "rb").read()
-    b = open(f"{work}/crashed/map_level_{level}.pgm", "rb").read()
-    check(a == b, f"merged map level {level} equals the run without crashes cell for cell")
+checks.same_maps("crashed", "reference", reference["levels_visited"])
 def global_events(run):
     events = runs[run].get("localization", {}).get("events", [])
     return [e["at_s"] for e in events if e["kind"] == "global"]
@@ -85,26 +62,23 @@ check(len(global_events("reference")) == 1 and len(global_events("crashed")) == 
       102.0 <= global_events("crashed")[0] <= 103.0,
       f"the global localization asked for at 102 s, replayed from the journal: at {global_events('crashed')} s, "
       f"without crashes at {global_events('reference')} s")
-link = runs["crashed"]["link"]["follower"]
-check(link["queued_at_end"] == 0, "the follower's queue is empty at the end")
+check(runs["crashed"]["link"]["follower"]["queued_at_end"] == 0, "the follower's queue is empty at the end")
 def tracking_rmse(run):
     ate = runs[run]["robots"]["follower"]["localization"]["ate_rmse_m"]
     return (ate["x"] ** 2 + ate["y"] ** 2) ** 0.5
 check(tracking_rmse("crashed") <= tracking_rmse("reference") + 0.05,
       f"localization ATE xy {tracking_rmse('crashed'):.3f} m, without crashes {tracking_rmse('reference'):.3f} m")
 check(not os.path.exists(f"{work}/crashed/checkpoint"), "the finished run's checkpoint is removed")
-unusable = open(f"{work}/unusable.log").read()
+unusable = checks.text("unusable.log")
 check(re.search(r"checkpoint unusable: \S+base_station\.ckpt: ", unusable) is not None,
       "a checkpoint that is not one: an error naming it")
 check(os.path.exists(f"{work}/unusable/checkpoint/base_station.ckpt.old"), "  and it is moved aside")
-check(os.path.exists(f"{work}/unusable/report.json") and
-      open(f"{work}/unusable/map_level_0.pgm", "rb").read() == open(f"{work}/reference/map_level_0.pgm", "rb").read(),
-      "  and the run started empty makes the same maps")
-new_launch = open(f"{work}/new_launch.log").read()
+checks.report("unusable")
+checks.same_maps("unusable", "reference", [0], "  the run started empty: ")
+new_launch = checks.text("new_launch.log")
 check(re.search(r"base_station\.ckpt not resumed \(it is of another run: /run_id \S+, now \S+\)", new_launch) is not None,
       "a checkpoint of another run (/run_id) is not resumed")
-check(open(f"{work}/new_launch/map_level_0.pgm", "rb").read() == open(f"{work}/reference/map_level_0.pgm", "rb").read(),
-      "  and the new run makes its own maps, the same as the reference's")
-print("1 passed, 0 failed" if ok else "0 passed, 1 failed")
-sys.exit(0 if ok else 1)
+checks.report("new_launch")
+checks.same_maps("new_launch", "reference", [0], "  the new run makes its own maps: ")
+checks.finish()
 PY

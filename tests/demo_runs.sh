@@ -1,6 +1,15 @@
-# Sourced by the tests that run demo.launch whole: one run per call, each with its own ROS
-# master (so nothing else on the machine matters), outputs in ${work}/<run>, the log in
-# ${work}/<run>.log. Needs `work` and `here` (the tests folder) set.
+# Sourced by the tests that run demo.launch whole, as
+#   here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+#   source "${here}/demo_runs.sh" <build folder> <test name>
+# which sets up the environment and an empty work folder ${work} (<build folder>/<test name>).
+# run_demo then runs the demo once per call, each with its own ROS master (so nothing else on
+# the machine matters), outputs in ${work}/<run>, the log in ${work}/<run>.log.
+export MLM_BUILD_DIR="$1"
+source "${here}/../scripts/env.sh"
+work="$(realpath -m "${MLM_BUILD_DIR}")/$2"  # absolute: nodes run in ROS_HOME
+rm -rf "${work}"
+mkdir -p "${work}"
+export ROS_HOME="${work}/ros"
 
 free_port() { /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])'; }
 

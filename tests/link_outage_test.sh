@@ -7,15 +7,8 @@
 # and its repeat the same relay count and ATE (lockstep: the link's draws and resends repeat).
 #   tests/link_outage_test.sh <build folder>
 set -euo pipefail
-export MLM_BUILD_DIR="$1"
-source "$(dirname "${BASH_SOURCE[0]}")/../scripts/env.sh"
-work="$(realpath -m "${MLM_BUILD_DIR}")/link_outage_test"  # absolute: nodes run in ROS_HOME
-rm -rf "${work}"
-mkdir -p "${work}"
-export ROS_HOME="${work}/ros"
-
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-source "${here}/demo_runs.sh"
+source "${here}/demo_runs.sh" "$1" link_outage_test
 
 world="$(dirname "${BASH_SOURCE[0]}")/../sim/worlds/two_level_ramp.yaml"
 /usr/bin/python3 - "${world}" "${work}/outage.yaml" <<'PY'

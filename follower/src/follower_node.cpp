@@ -505,24 +505,20 @@ class FollowerNode {
       if (points.empty()) continue;
       point_map_pub_.publish(pointMapMessage(level, points));
     }
-    if (!timings_ms_.empty()) {
-      multilevel_mapping::Timing timing;
-      timing.header.stamp = last_stamp_;
-      timing.robot_id = config_.robot_id;
-      timing.module = "follower_scan";
-      timing.samples_ms.assign(timings_ms_.begin(), timings_ms_.end());
-      timing_pub_.publish(timing);
-      timings_ms_.clear();
-    }
-    if (!checkpoint_timings_ms_.empty()) {
-      multilevel_mapping::Timing timing;
-      timing.header.stamp = last_stamp_;
-      timing.robot_id = config_.robot_id;
-      timing.module = "follower_checkpoint";
-      timing.samples_ms.assign(checkpoint_timings_ms_.begin(), checkpoint_timings_ms_.end());
-      timing_pub_.publish(timing);
-      checkpoint_timings_ms_.clear();
-    }
+    publishTimings("follower_scan", last_stamp_, timings_ms_);
+    publishTimings("follower_checkpoint", last_stamp_, checkpoint_timings_ms_);
+  }
+
+  /// The samples gathered since the last time, on `timing`; empties them.
+  void publishTimings(const char* module, const ros::Time& stamp, std::vector<double>& samples_ms) {
+    if (samples_ms.empty()) return;
+    multilevel_mapping::Timing timing;
+    timing.header.stamp = stamp;
+    timing.robot_id = config_.robot_id;
+    timing.module = module;
+    timing.samples_ms.assign(samples_ms.begin(), samples_ms.end());
+    timing_pub_.publish(timing);
+    samples_ms.clear();
   }
 
   /// M^i of one level as x y z (z: the level's height) and `level`, in the follower's map frame.
@@ -656,14 +652,7 @@ class FollowerNode {
 
   void publishNavigationTimings(const ros::Time& stamp) {
     last_navigation_timing_ = stamp;
-    if (navigation_timings_ms_.empty()) return;
-    multilevel_mapping::Timing timing;
-    timing.header.stamp = stamp;
-    timing.robot_id = config_.robot_id;
-    timing.module = "follower_navigation";
-    timing.samples_ms.assign(navigation_timings_ms_.begin(), navigation_timings_ms_.end());
-    timing_pub_.publish(timing);
-    navigation_timings_ms_.clear();
+    publishTimings("follower_navigation", stamp, navigation_timings_ms_);
   }
 
   // ---- end of driving ----
