@@ -509,16 +509,8 @@ class FollowerNode {
     publishTimings("follower_checkpoint", last_stamp_, checkpoint_timings_ms_);
   }
 
-  /// The samples gathered since the last time, on `timing`; empties them.
   void publishTimings(const char* module, const ros::Time& stamp, std::vector<double>& samples_ms) {
-    if (samples_ms.empty()) return;
-    multilevel_mapping::Timing timing;
-    timing.header.stamp = stamp;
-    timing.robot_id = config_.robot_id;
-    timing.module = module;
-    timing.samples_ms.assign(samples_ms.begin(), samples_ms.end());
-    timing_pub_.publish(timing);
-    samples_ms.clear();
+    ros_conversions::publishTimings(timing_pub_, config_.robot_id, module, stamp, samples_ms);
   }
 
   /// M^i of one level as x y z (z: the level's height) and `level`, in the follower's map frame.

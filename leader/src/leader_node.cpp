@@ -528,14 +528,7 @@ class LeaderNode {
   }
 
   void publishTiming(const char* module, std::vector<double>& samples_ms) {
-    if (samples_ms.empty()) return;
-    multilevel_mapping::Timing timing;
-    timing.header.stamp = last_stamp_;
-    timing.robot_id = config_.robot_id;
-    timing.module = module;
-    timing.samples_ms.assign(samples_ms.begin(), samples_ms.end());
-    timing_pub_.publish(timing);
-    samples_ms.clear();
+    ros_conversions::publishTimings(timing_pub_, config_.robot_id, module, last_stamp_, samples_ms);
   }
 
   /// At the end of a simulated run, once the last turn is in: the grids once more, the export.

@@ -2,6 +2,7 @@
 
 #include "multilevel_mapping/common/errors.hpp"
 
+#include <multilevel_mapping/Timing.h>
 #include <ros/param.h>
 
 #include <algorithm>
@@ -161,6 +162,18 @@ ConfigReader privateParams(const ros::NodeHandle& private_nh) {
     return ConfigReader::fromString("{}", where);
   }
   return ConfigReader::fromString(toYamlText(params), where);
+}
+
+void publishTimings(const ros::Publisher& pub, const std::string& robot_id, const char* module,
+                    const ros::Time& stamp, std::vector<double>& samples_ms) {
+  if (samples_ms.empty()) return;
+  multilevel_mapping::Timing timing;
+  timing.header.stamp = stamp;
+  timing.robot_id = robot_id;
+  timing.module = module;
+  timing.samples_ms.assign(samples_ms.begin(), samples_ms.end());
+  pub.publish(timing);
+  samples_ms.clear();
 }
 
 }  // namespace mlm::ros_conversions

@@ -9,7 +9,11 @@
 #include <geometry_msgs/Transform.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <ros/node_handle.h>
+#include <ros/publisher.h>
 #include <xmlrpcpp/XmlRpcValue.h>
+
+#include <string>
+#include <vector>
 
 namespace mlm::ros_conversions {
 
@@ -31,5 +35,10 @@ OccupancyGrid fromOccupancyGridMsg(const nav_msgs::OccupancyGrid& msg, const Log
 ConfigReader privateParams(const ros::NodeHandle& private_nh);
 /// XmlRpc value to YAML text (for ConfigReader).
 std::string toYamlText(const XmlRpc::XmlRpcValue& value);
+
+/// Publishes the processing times gathered since the last call (when there are any) on `pub`,
+/// a multilevel_mapping/Timing topic, as `module` of `robot_id`, and empties them.
+void publishTimings(const ros::Publisher& pub, const std::string& robot_id, const char* module,
+                    const ros::Time& stamp, std::vector<double>& samples_ms);
 
 }  // namespace mlm::ros_conversions
