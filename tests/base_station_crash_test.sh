@@ -48,10 +48,16 @@ lines = lambda run, name: checks.lines(run, "follower", name)
 check(lines("crashed", "estimate") == lines("reference", "estimate"),
       f"all {len(lines('reference', 'estimate')) - 1} of the follower's poses, the same to the bit")
 # What the robots send straight to the base station (ground truth, scans) while it is dead is
-# lost: a frame or two each time, as the simulator waits for it 10 s per frame.
+# lost: a frame or two each time, as the simulator waits for it 10 s per frame. Nothing else
+# may differ, but for the first second: whether the first scans find a map varies with how
+# fast the nodes start.
 for name in ("ground_truth", "localization"):
-    lost = len(lines("reference", name)) - len(lines("crashed", name))
-    check(0 <= lost <= 6, f"{name}: {lost} samples lost while it was dead")
+    stamps = {run: {float(line.split()[0]) for line in lines(run, name)[1:]} for run in ("reference", "crashed")}
+    lost = stamps["reference"] - stamps["crashed"]
+    extra = stamps["crashed"] - stamps["reference"]
+    check(len(lost) <= 6 and all(t < 1.0 for t in extra),
+          f"{name}: {len(lost)} samples lost while it was dead, at {sorted(lost)} s"
+          + (f"; {len(extra)} more at the start" if extra else ""))
 check(crashed["levels_visited"] == reference["levels_visited"], f"levels {crashed['levels_visited']}")
 checks.same_maps("crashed", "reference", reference["levels_visited"])
 def global_events(run):
