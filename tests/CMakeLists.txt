@@ -42,6 +42,8 @@ add_rostest(ramp_goal_relay.test DEPENDENCIES base_station_node)
 add_rostest(follower_late_mount.test DEPENDENCIES follower_node)
 # The simulator holds its first frame for a late recorder (wait_for_nodes).
 add_rostest(sim_wait_for_nodes.test DEPENDENCIES sim_node)
+# ... and for a lockstep consumer that another node's subscriptions would hide (a recorder).
+add_rostest(sim_lockstep_consumer.test DEPENDENCIES sim_node)
 
 # The follower explores a world with no route by itself (cmd_vel) and maps its floor.
 add_rostest(follower_explore.test

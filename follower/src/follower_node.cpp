@@ -68,12 +68,14 @@ class FollowerNode {
     grid_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kLevelGrid, 10, true);
     point_map_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(topics::kPointMap, 10, true);
     timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
-    done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     // Deep queues: a mapper would rather lag than lose scans (a bag replayed fast, a busy CPU).
     scan_sub_ = subscribe<sensor_msgs::LaserScan>(topics::kScan, 1000, &FollowerNode::onScan);
     odom_sub_ = subscribe<nav_msgs::Odometry>(topics::kOdom, 2000, &FollowerNode::onOdometry);
     imu_sub_ = subscribe<sensor_msgs::Imu>(topics::kImu, 2000, &FollowerNode::onImu);
     status_sub_ = subscribe<multilevel_mapping::SimStatus>(topics::kSimStatus, 1, &FollowerNode::onSimStatus);
+    // After the subscriptions: a lockstep simulator starts once this topic has a publisher and
+    // its publisher is connected to the sensor topics it subscribes to (per the master).
+    done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     if (config_.drive) setUpDriving();
     std::optional<checkpoint::Sections> resumed;
     if (checkpoint_.enabled()) resumed = loadCheckpoint();

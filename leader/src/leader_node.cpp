@@ -96,12 +96,14 @@ class LeaderNode {
     grid_pub_ = nh_.advertise<multilevel_mapping::LevelGrid>(topics::kLevelGrid, 10, true);
     ramps_pub_ = nh_.advertise<multilevel_mapping::SurfaceRamps>(topics::kSurfaceRamps, 1, true);
     timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
-    done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     // Deep queues: a mapper would rather lag than lose turns.
     points_sub_ = nh_.subscribe(topics::kPoints, 100, &LeaderNode::onCloud, this);
     odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &LeaderNode::onOdometry, this);
     imu_sub_ = nh_.subscribe(topics::kImu, 2000, &LeaderNode::onImu, this);
     status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &LeaderNode::onSimStatus, this);
+    // After the subscriptions: a lockstep simulator starts once this topic has a publisher and
+    // its publisher is connected to the sensor topics it subscribes to (per the master).
+    done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
     if (config_.link.enabled) link_.emplace(nh_, config_.robot_id, config_.link);
     startRampDetector();
   }

@@ -177,16 +177,28 @@ class SimNode {
     return pub;
   }
 
-  // What each of `wait_for_nodes` still lacks: per the master, the sim topics the node
-  // subscribes to that it is not yet connected to, or the node itself when it subscribes to none.
+  // What each of `wait_for_nodes`, and each node that publishes an acknowledgement topic (a
+  // lockstep consumer), still lacks: per the master, the sim topics the node subscribes to that
+  // it is not yet connected to, or the node itself when it subscribes to none yet. Without the
+  // consumers in it, another subscriber of their sensor topics (a rosbag recorder) let the run
+  // start while a consumer that advertised its ack first was not yet connected: it missed the
+  // first scan and mapped from the second frame on.
   std::vector<std::string> nodesNotConnected() const {
     std::vector<std::string> out;
-    if (config_.wait_for_nodes.empty()) return out;
+    if (config_.wait_for_nodes.empty() && acks_.empty()) return out;
     XmlRpc::XmlRpcValue args, result, payload;
     args[0] = ros::this_node::getName();
     if (!ros::master::execute("getSystemState", args, result, payload, false)) {
       out.push_back("an answer from the ROS master (getSystemState)");
       return out;
+    }
+    std::set<std::string> consumers;  // nodes that publish an acknowledgement topic
+    XmlRpc::XmlRpcValue& publishers = payload[0];
+    for (int i = 0; i < publishers.size(); ++i) {
+      if (acks_.count(static_cast<std::string>(publishers[i][0])) == 0) continue;
+      for (int j = 0; j < publishers[i][1].size(); ++j) {
+        consumers.insert(static_cast<std::string>(publishers[i][1][j]));
+      }
     }
     std::map<std::string, std::vector<std::string>> topics_of;  // node -> sim topics it wants
     XmlRpc::XmlRpcValue& subscribers = payload[1];
@@ -197,7 +209,8 @@ class SimNode {
         topics_of[static_cast<std::string>(subscribers[i][1][j])].push_back(topic);
       }
     }
-    for (const std::string& node : config_.wait_for_nodes) {
+    consumers.insert(config_.wait_for_nodes.begin(), config_.wait_for_nodes.end());
+    for (const std::string& node : consumers) {
       const auto it = topics_of.find(node);
       if (it == topics_of.end()) {
         out.push_back(node + " to subscribe to a sim topic");
@@ -256,8 +269,9 @@ class SimNode {
     static_broadcaster_.sendTransform(static_mounts_);
   }
 
-  // Starts once every lockstep consumer is connected: its acknowledgement topic has a publisher
-  // and its robot's sensor topics a subscriber; `wait_for_topics` names other consumers (the
+  // Starts once every lockstep consumer is connected: its acknowledgement topic has a publisher,
+  // that publisher is connected to every sim topic it subscribes to, and its robot's sensor
+  // topics have a subscriber; `wait_for_topics` names other consumers (the
   // base station's ground truth) that must not miss the first frames, `wait_for_nodes` nodes
   // (a rosbag recorder) that must hear every sim topic they subscribe to from the first frame.
   // After the timeout the run starts anyway, without the consumers that never came.
