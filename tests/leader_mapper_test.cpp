@@ -5,6 +5,7 @@
 
 #include "leader_sim.hpp"
 #include "leader_input.hpp"
+#include "state_test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -140,6 +141,61 @@ TEST(LeaderMapper, AStandingRobotKeepsItsPoseAndMapsNothing) {
   // After max_time_s it is processed again.
   again.cloud.stamp_s += 10.0;
   EXPECT_FALSE(mapper.processCloud(again).stood_still);
+}
+
+using test::stateOf;
+
+// A checkpoint mid-run (the turn before it a standing one, so the motion filter's last result
+// is in it): a mapper that loads it maps the next turns bit for bit as the one that went on.
+TEST(LeaderMapperState, ALoadedMapperMapsTheNextTurnsBitForBit) {
+  LeaderMapper live({});
+  for (std::size_t k = 0; k < 150; ++k) live.processCloud(test::syncedCloudOf(frames()[k]));
+  SyncedCloud standing = test::syncedCloudOf(frames()[149]);
+  standing.cloud.stamp_s += 0.05;
+  ASSERT_TRUE(live.processCloud(standing).stood_still);
+  const std::vector<std::uint8_t> saved = stateOf(live);
+  LeaderMapper restored({});
+  bytes::Reader in(saved, "leader state");
+  restored.loadState(in);
+  EXPECT_EQ(in.left(), 0u);
+  EXPECT_EQ(stateOf(restored), saved);
+  SyncedCloud standing_again = standing;
+  standing_again.cloud.stamp_s += 0.05;
+  const LeaderScanResult a = live.processCloud(standing_again);
+  const LeaderScanResult b = restored.processCloud(standing_again);
+  EXPECT_TRUE(b.stood_still);
+  EXPECT_EQ(a.features.pseudo_scan.ranges_m, b.features.pseudo_scan.ranges_m);
+  for (std::size_t k = 150; k < 250; ++k) {
+    const SyncedCloud input = test::syncedCloudOf(frames()[k]);
+    const LeaderScanResult x = live.processCloud(input);
+    const LeaderScanResult y = restored.processCloud(input);
+    ASSERT_TRUE(x.T_map_base.matrix() == y.T_map_base.matrix()) << "turn " << k;
+    ASSERT_EQ(x.odometry.keyframe, y.odometry.keyframe) << "turn " << k;
+    ASSERT_EQ(x.level.level, y.level.level) << "turn " << k;
+    ASSERT_EQ(x.features.pseudo_scan.ranges_m, y.features.pseudo_scan.ranges_m) << "turn " << k;
+  }
+  live.deriveLevels();
+  restored.deriveLevels();
+  // The whole state: odometry, voxel map, surface map with its levels, grids.
+  EXPECT_EQ(stateOf(live), stateOf(restored));
+}
+
+TEST(LeaderMapperState, ABadStateIsAnInputErrorAndChangesNothing) {
+  LeaderMapper mapper({});
+  for (std::size_t k = 0; k < 20; ++k) mapper.processCloud(test::syncedCloudOf(frames()[k]));
+  const std::vector<std::uint8_t> saved = stateOf(mapper);
+  LeaderMapper other({});
+  other.processCloud(test::syncedCloudOf(frames()[0]));
+  const std::vector<std::uint8_t> before = stateOf(other);
+  for (std::size_t cut = 0; cut < saved.size(); cut += saved.size() / 40 + 1) {
+    bytes::Reader part(saved.data(), cut, "leader state");
+    EXPECT_THROW(other.loadState(part), InputError) << cut;
+  }
+  std::vector<std::uint8_t> wrong = saved;
+  wrong[4] ^= 0xff;  // the format
+  bytes::Reader bad(wrong, "leader state");
+  EXPECT_THROW(other.loadState(bad), InputError);
+  EXPECT_EQ(stateOf(other), before);
 }
 
 TEST(LeaderMapper, ExportsTheTwoAndAHalfDMap) {

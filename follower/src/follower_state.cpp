@@ -15,6 +15,8 @@ namespace {
 constexpr char kMapperMagic[4] = {'M', 'L', 'F', 'M'};
 constexpr std::uint32_t kMapperFormat = 1;
 
+}  // namespace
+
 void writeScan(bytes::Writer& out, const Scan& scan) {
   out.f64(scan.stamp_s);
   out.f64(scan.angle_min_rad);
@@ -37,8 +39,6 @@ Scan readScan(bytes::Reader& in) {
   if (ranges > 0) std::memcpy(scan.ranges_m.data(), in.raw(ranges * sizeof(float)), ranges * sizeof(float));
   return scan;
 }
-
-}  // namespace
 
 void writeAttitude(bytes::Writer& out, const Attitude& attitude) {
   out.f64(attitude.roll_rad);

@@ -4,6 +4,7 @@
 add_library(mlm_leader_features
   src/cloud_sync.cpp
   src/edge_features.cpp
+  src/features_state.cpp
   src/level_grids.cpp)
 target_include_directories(mlm_leader_features PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_leader_features PUBLIC mlm_common mlm_follower_core)
@@ -11,11 +12,13 @@ mlm_target_options(mlm_leader_features)
 
 mlm_add_gtest(edge_features_test mlm_leader_features mlm_sim_core)
 mlm_add_gtest(cloud_sync_test mlm_leader_features)
+mlm_add_gtest(leader_features_state_test mlm_leader_features)
 
 # mlm_leader_core: the whole per-turn pipeline (LeaderMapper) over the stage libraries, and the
 # node's config; PCL, OctoMap and Ceres stay inside those.
 add_library(mlm_leader_core
   src/leader_mapper.cpp
+  src/leader_state.cpp
   src/leader_export.cpp
   src/node_config.cpp)
 target_include_directories(mlm_leader_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

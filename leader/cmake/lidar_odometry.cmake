@@ -8,6 +8,7 @@ add_library(mlm_leader_odometry STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/lidar_odometry.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/lidar_odometry_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/loop_closure.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/odometry_state.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/pose_graph_3d.cpp)
 target_include_directories(mlm_leader_odometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mlm_leader_odometry PUBLIC mlm_common Eigen3::Eigen PRIVATE Ceres::ceres)
@@ -19,6 +20,8 @@ mlm_add_gtest(pose_graph_3d_test mlm_leader_odometry)
 # The acceptance runs drive the simulator (tests/leader_sim.hpp) for a few thousand scans.
 mlm_add_gtest(lidar_odometry_test mlm_leader_odometry mlm_sim_core)
 set_tests_properties(lidar_odometry_test PROPERTIES TIMEOUT 600)
+# Checkpoint round trips of the local map, the pose graph and the odometry, in a box room.
+mlm_add_gtest(lidar_odometry_state_test mlm_leader_odometry)
 
 # LeaderOdometry/{ours,pcl_gicp,pcl_icp} on simulated leader scans and on KITTI. PCL's
 # registration headers make this one slow translation unit; nothing else includes them.

@@ -7,6 +7,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(mlm_leader_map STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/voxel_map.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/map_state.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/surface_map.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/surface_levels.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/surface_ramps.cpp
@@ -31,6 +32,7 @@ mlm_add_gtest(voxel_map_test mlm_leader_map ${OCTOMAP_LIBRARIES})
 target_include_directories(voxel_map_test SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 mlm_add_gtest(surface_map_test mlm_leader_map mlm_leader_map_eval mlm_sim_core ${OpenCV_LIBS})
 target_include_directories(surface_map_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+mlm_add_gtest(voxel_map_state_test mlm_leader_map)
 
 # MapInsert/ours vs MapInsert/octomap (OcTree::insertPointCloud), on simulated leader scans and
 # the KITTI scans of shared/benchdata; `make bench` runs the suites that scripts/bench.sh lists.

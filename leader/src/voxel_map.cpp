@@ -10,7 +10,6 @@
 namespace mlm::leader {
 namespace {
 
-constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};  // packed keys use 63 bits only
 constexpr std::size_t kInitialSlots = std::size_t{1} << 12;
 constexpr std::uint64_t kAxisMask = (std::uint64_t{1} << 21) - 1;
 

@@ -38,6 +38,26 @@ inline double readFinite(Reader& in, const std::string& what) {
   return v;
 }
 
+/// A float by its bits, so that a NaN comes back as it was.
+inline void writeFloat(Writer& out, float v) {
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &v, 4);
+  out.u32(bits);
+}
+
+inline float readFloat(Reader& in) {
+  const std::uint32_t bits = in.u32();
+  float v = 0.f;
+  std::memcpy(&v, &bits, 4);
+  return v;
+}
+
+inline float readFiniteFloat(Reader& in, const std::string& what) {
+  const float v = readFloat(in);
+  if (!std::isfinite(v)) in.fail(what + " is not finite");
+  return v;
+}
+
 /// The rows of the pose's matrix but the last (row-major).
 template <typename Pose>
 void writePose(Writer& out, const Pose& pose) {

@@ -31,6 +31,9 @@ struct Attitude {
 };
 void writeAttitude(bytes::Writer& out, const Attitude& attitude);
 Attitude readAttitude(bytes::Reader& in);
+/// A scan whole, for the checkpoints; readScan throws InputError on bytes cut short.
+void writeScan(bytes::Writer& out, const Scan& scan);
+Scan readScan(bytes::Reader& in);
 
 /// What is wrong with a scan's shape, if anything: a zero or non-finite angle increment, or a
 /// number of ranges that differs from what angle_min, angle_max and angle_increment announce by

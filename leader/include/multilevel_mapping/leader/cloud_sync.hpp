@@ -54,6 +54,12 @@ class CloudSynchronizer {
   /// Clouds that went on without an attitude because the IMU did not cover their stamp.
   std::size_t cloudsWithoutAttitude() const { return without_attitude_; }
 
+  /// The samples and clouds waiting, the newest cloud stamp, the counts and imu_expected, not
+  /// the waits given to the constructor, for a checkpoint (features_state.cpp): loaded, it goes
+  /// on where it was. loadState throws InputError, changing nothing, on bad bytes.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
+
  private:
   struct OdomSample {
     double stamp_s;

@@ -5,6 +5,7 @@
 // pseudo-scan into OM_A. ROS-free; leader_node wires it to topics.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/leader/cloud_sync.hpp"
 #include "multilevel_mapping/leader/edge_features.hpp"
@@ -107,6 +108,15 @@ class LeaderMapper {
   const FloorRemovalScore& floorScore() const { return floor_score_; }
   const LidarOdometry& odometry() const { return odometry_; }
   const LeaderMapperConfig& config() const { return config_; }
+
+  /// Everything the next turns depend on but the config: the LiDAR odometry (its local map,
+  /// keyframes and pose graph), the voxel map, the surface map, the level grids, the motion
+  /// filter's last moving turn and its result, the floor removal's score. For a checkpoint: a
+  /// mapper with the same config that loads it maps the next turns bit for bit as this one would.
+  void saveState(bytes::Writer& out) const;
+  /// Throws InputError naming the reader's source and offset when the state is cut short, of
+  /// another format or inconsistent; the mapper is then unchanged.
+  void loadState(bytes::Reader& in);
 
  private:
   bool standingStill(const SyncedCloud& input) const;

@@ -3,6 +3,7 @@
 // height: a flat stretch at a height no known level has is a new level. ROS-free.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/occupancy_grid.hpp"
 #include "multilevel_mapping/follower/grid_mapping.hpp"
@@ -50,6 +51,12 @@ class LevelGrids {
 
   const std::map<LevelId, OccupancyGrid>& grids() const { return grids_; }
   LevelId level() const { return level_; }
+
+  /// The grids, the current level and the settling count, not the config, for a checkpoint
+  /// (features_state.cpp): loaded into grids of the same config, they go on where they were.
+  /// loadState throws InputError, changing nothing, on bad bytes.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
 
  private:
   LevelGridsConfig config_;

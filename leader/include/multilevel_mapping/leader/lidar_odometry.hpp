@@ -10,6 +10,7 @@
 // T_base_lidar from the config; `wheel` is the wheel odometry's own planar frame.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/types.hpp"
 #include "multilevel_mapping/leader/local_map.hpp"
@@ -222,6 +223,17 @@ class LidarOdometry {
   const PoseGraph3d& poseGraph() const { return graph_; }
   std::size_t loopClosures() const { return loop_closures_; }
   const LidarOdometryConfig& config() const { return config_; }
+
+  /// Everything the next scans depend on but the config (T_base_lidar comes from it): the local
+  /// map, the pose graph, the keyframes' points, the loop closures' bookkeeping, the path
+  /// driven, the last scan's stamp, wheel odometry and pose, and the IMU tilt residuals since
+  /// the last keyframe. For a checkpoint: an odometry with the same config that loads it
+  /// registers the next scans bit for bit as this one would.
+  void saveState(bytes::Writer& out) const;
+  /// Throws InputError naming the reader's source and offset when the state is cut short, of
+  /// another format or inconsistent (a pose graph that does not match the keyframes, keyframes
+  /// out of order); the odometry is then unchanged.
+  void loadState(bytes::Reader& in);
 
  private:
   struct Keyframe {

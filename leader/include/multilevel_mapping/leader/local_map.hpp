@@ -3,6 +3,7 @@
 // nearest planar map point that point-to-plane ICP needs. ROS-free.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/types.hpp"
 #include "multilevel_mapping/leader/points.hpp"
@@ -83,6 +84,17 @@ class LocalMap {
   /// Every stored point with its normal (points without a normal are left out).
   std::vector<MapPlane> planes() const;
   const LocalMapConfig& config() const { return config_; }
+
+  /// Every cell with its points (position, normal, neighbourhood moments, flags), in the hash's
+  /// order, with the hash's bucket count. For a checkpoint: a map with the same config that
+  /// loads it iterates (planes()) in the same order and answers and grows bit for bit as this
+  /// one would.
+  void saveState(bytes::Writer& out) const;
+  /// Throws InputError naming the reader's source and offset when the state is cut short, was
+  /// saved with another voxel size, is inconsistent (a point outside its cell, a cell twice, a
+  /// bucket count above 2^24) or cannot be rebuilt in the saved order by this standard library;
+  /// the map is then unchanged.
+  void loadState(bytes::Reader& in);
 
  private:
   struct Moments {

@@ -4,6 +4,7 @@
 // inside pose_graph_3d.cpp.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
@@ -76,6 +77,13 @@ class PoseGraph3d {
   const std::vector<Pose3>& poses() const { return poses_; }
   std::size_t size() const { return poses_.size(); }
   const std::vector<PoseGraph3dEdge>& edges() const { return edges_; }
+
+  /// The nodes' poses and the edges, in order. For a checkpoint: a graph that loads it
+  /// optimises bit for bit as this one would.
+  void saveState(bytes::Writer& out) const;
+  /// Throws InputError naming the reader's source and offset when the state is cut short, a
+  /// pose is not finite or an edge fails addEdge's checks; the graph is then unchanged.
+  void loadState(bytes::Reader& in);
 
  private:
   void checkId(int id, const char* what) const;

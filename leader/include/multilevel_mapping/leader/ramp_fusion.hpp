@@ -3,6 +3,7 @@
 // points hold no inclined walkable plane is rejected. ROS-free, Eigen only.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/types.hpp"
 #include "multilevel_mapping/leader/ramp_detector.hpp"
 
@@ -118,6 +119,12 @@ class RampTracker {
   explicit RampTracker(double match_m = 1.5, int confirmations = 3);
   Update add(const FusedRamp& sighting);
   const std::vector<Ramp>& ramps() const { return ramps_; }
+
+  /// The ramps with every field, not match_m and confirmations, for a checkpoint
+  /// (ramp_fusion_state.cpp): loaded into a tracker of the same settings, it goes on where it
+  /// was. loadState throws InputError, changing nothing, on bad bytes.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
 
  private:
   double match_m_;

@@ -7,6 +7,7 @@
 // floor and ramp returns that floor removal takes out), already registered.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/types.hpp"
 #include "multilevel_mapping/leader/points.hpp"
@@ -179,6 +180,14 @@ class SurfaceMap {
   /// Estimated bytes held: hash buckets and nodes, the patches' capacity, levels and ramps.
   std::size_t memoryBytes() const;
   const SurfaceMapConfig& config() const { return config_; }
+
+  /// The cells with every patch field, the levels, ramps, first pose and insert count, for a
+  /// checkpoint (map_state.cpp). Loaded into a map of the same config, it goes on exactly as
+  /// the saved one: its cells iterate in the saved order (which deriveLevels' ids depend on;
+  /// with libstdc++ only, see map_state.cpp). loadState throws InputError, changing nothing, on
+  /// bad bytes or when this standard library cannot rebuild the saved bucket count.
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
 
   static std::uint64_t packCell(const CellIndex& cell);
   static CellIndex unpackCell(std::uint64_t key);

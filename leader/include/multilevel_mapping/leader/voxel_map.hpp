@@ -16,6 +16,7 @@
 //   cleared later, by another scan, or not at all.
 #pragma once
 
+#include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/leader/points.hpp"
 
@@ -100,7 +101,16 @@ class VoxelMap {
   std::uint32_t insertCount() const { return stamp_; }
   const VoxelMapConfig& config() const { return config_; }
 
+  /// The hash table slot by slot and the insert count, for a checkpoint (map_state.cpp): loaded
+  /// into a map of the same config, it holds the same slots and goes on exactly as the saved
+  /// one. loadState throws InputError, changing nothing, on bad bytes (a capacity that is no
+  /// power of two, a size that is not the slots held, a log-odds that is not finite, a slot its
+  /// key's probe does not reach).
+  void saveState(bytes::Writer& out) const;
+  void loadState(bytes::Reader& in);
+
  private:
+  static constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};  ///< packed keys use 63 bits only
   /// One hash table entry: 16 bytes. key == kEmptyKey marks a free slot.
   struct Slot {
     std::uint64_t key;
