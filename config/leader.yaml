@@ -22,3 +22,8 @@ link:                         # store-and-forward of grids and poses to the base
   snapshot_above_kb: 512      # a grid goes whole once this much of its level waits [KiB]
   wait_for_downlink: false    # wait for each frame's acknowledgements (sim_node's relay, lockstep)
   downlink_wait_s: 2.0        # wall time to wait for them [s]
+checkpoint:                   # resume after a crash (leader.launch respawns the node)
+  # dir: ""                   # set by the launch file (checkpoint_dir); "": none
+  period_s: 10.0              # sim time between checkpoints (after a turn) [s]
+  resume: true                # resume from the checkpoint in dir when one is there,
+  max_age_s: 120.0            # at most this old (wall time) [s]; else it is moved aside

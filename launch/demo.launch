@@ -10,12 +10,14 @@
   <arg name="seed" default="1"/>
   <arg name="output_dir" default="$(find multilevel_mapping)/output/$(arg world)"/>
   <arg name="exit_when_done" default="true"/>
-  <!-- the base station and the follower restart when they die and resume from their
-       checkpoints (the follower's in follower_checkpoint_dir) -->
+  <!-- the base station and the robots restart when they die and resume from their
+       checkpoints (the follower's in follower_checkpoint_dir, the leader's in
+       leader_checkpoint_dir) -->
   <arg name="respawn" default="true"/>
   <arg name="checkpoints" default="true"/>
   <arg name="checkpoint_dir" default="$(arg output_dir)/checkpoint"/>
   <arg name="follower_checkpoint_dir" default="$(arg output_dir)/checkpoint_follower"/>
+  <arg name="leader_checkpoint_dir" default="$(arg output_dir)/checkpoint_leader"/>
   <arg name="rviz" default="false"/>
   <!-- true for worlds whose follower has route: cmd_vel (scripts/demo.sh sets it for them) -->
   <arg name="drive" default="false"/>
@@ -64,6 +66,9 @@
     <arg name="link" value="$(arg link)"/>
     <arg name="link_queue_dir" value="$(eval arg('link_queue_dir') + '/leader' if arg('link_queue_dir') else '')"/>
     <arg name="wait_for_downlink" value="$(eval arg('link') and arg('lockstep'))"/>
+    <arg name="checkpoints" value="$(arg checkpoints)"/>
+    <arg name="checkpoint_dir" value="$(arg leader_checkpoint_dir)"/>
+    <arg name="respawn" value="$(eval arg('respawn') and arg('checkpoints'))"/>
   </include>
   <include file="$(find multilevel_mapping)/launch/base_station.launch">
     <arg name="robots" value="$(arg robots)"/>

@@ -66,6 +66,11 @@ add_test(NAME base_station_crash_test
 add_test(NAME follower_crash_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/follower_crash_test.sh ${CMAKE_BINARY_DIR})
 
+# The leader killed twice mid-run resumes its map, its journal and its link queue: the same
+# poses, 2.5D map and merged maps as without crashes.
+add_test(NAME leader_crash_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_crash_test.sh ${CMAKE_BINARY_DIR})
+
 # The leader's pipeline on mezzanine without ROS: odometry ATE and the 2.5D map's figures.
 add_test(NAME leader_map_offline_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_map_offline_test.sh ${CMAKE_BINARY_DIR})

@@ -569,6 +569,7 @@ class BaseStationNode {
 
   void writeCheckpoint() {
     using ros_checkpoint::NodeCheckpoint;
+    const auto started = std::chrono::steady_clock::now();  // the state's serialisation counts too
     checkpoint::Sections sections;
     NodeCheckpoint::addPart(sections, "station", [this](bytes::Writer& out) { station_->saveState(out); });
     NodeCheckpoint::addPart(sections, "node", [this](bytes::Writer& out) { saveNodeState(out); });
@@ -580,7 +581,7 @@ class BaseStationNode {
       NodeCheckpoint::addPart(sections, "link/" + robot,
                               [&receiver = receiver](bytes::Writer& out) { receiver->saveState(out); });
     }
-    if (const std::optional<double> ms = checkpoint_.write(std::move(sections))) {
+    if (const std::optional<double> ms = checkpoint_.write(std::move(sections), started)) {
       station_->addTimings("base_station_checkpoint", {*ms});
     }
   }

@@ -22,7 +22,12 @@ namespace {
 
 constexpr char kCheckpointMagic[4] = {'M', 'L', 'C', 'K'};
 constexpr char kJournalMagic[4] = {'M', 'L', 'J', 'R'};
-constexpr std::uint32_t kFormat = 1;
+constexpr std::uint32_t kFormat = 2;  // 2: each section says whether it is compressed
+constexpr std::uint8_t kStored = 0;
+constexpr std::uint8_t kZlib = 1;
+// Larger sections are stored as they are: zlib (even at level 1, ~150 MB/s here) took most of
+// the leader's 0.5 s checkpoints of some 50 MB, which write and fsync in 0.07 s.
+constexpr std::size_t kCompressBelowBytes = 1u << 20;
 constexpr std::size_t kMaxSections = 4096;
 constexpr std::size_t kMaxName = 256;
 constexpr std::uint64_t kMaxSectionBytes = 4ull << 30;  // 4 GiB raw per section
@@ -55,13 +60,19 @@ void writeCheckpoint(const std::string& path, const Sections& sections) {
   out.header(kCheckpointMagic, kFormat);
   out.u32(static_cast<std::uint32_t>(sections.size()));
   for (const auto& [name, raw] : sections) {
+    out.str(name);
+    out.u64(raw.size());
+    if (raw.size() >= kCompressBelowBytes) {
+      out.u8(kStored);
+      out.raw(raw.data(), raw.size());
+      continue;
+    }
     uLongf packed_size = compressBound(static_cast<uLong>(raw.size()));
     Bytes packed(packed_size);
     if (compress2(packed.data(), &packed_size, raw.data(), static_cast<uLong>(raw.size()), 1) != Z_OK) {
       throw InputError(path + ": section " + name + " cannot be compressed");
     }
-    out.str(name);
-    out.u64(raw.size());
+    out.u8(kZlib);
     out.u32(static_cast<std::uint32_t>(packed_size));
     out.raw(packed.data(), packed_size);
   }
@@ -97,13 +108,22 @@ Sections readCheckpoint(const std::string& path) {
   for (std::uint32_t i = 0; i < count; ++i) {
     std::string name = in.str(kMaxName);
     const std::uint64_t raw_size = in.u64();
-    const std::uint32_t packed_size = in.u32();
     if (raw_size > kMaxSectionBytes) in.fail("section " + name + " is too large");
-    const std::uint8_t* packed = in.raw(packed_size);
-    Bytes raw(static_cast<std::size_t>(raw_size));
-    uLongf out_size = static_cast<uLongf>(raw_size);
-    if (uncompress(raw.data(), &out_size, packed, packed_size) != Z_OK || out_size != raw_size) {
-      in.fail("section " + name + " does not decompress to its size");
+    const std::uint8_t encoding = in.u8();
+    Bytes raw;
+    if (encoding == kStored) {
+      const std::uint8_t* stored = in.raw(raw_size);
+      raw.assign(stored, stored + raw_size);
+    } else if (encoding == kZlib) {
+      const std::uint32_t packed_size = in.u32();
+      const std::uint8_t* packed = in.raw(packed_size);
+      raw.resize(static_cast<std::size_t>(raw_size));
+      uLongf out_size = static_cast<uLongf>(raw_size);
+      if (uncompress(raw.data(), &out_size, packed, packed_size) != Z_OK || out_size != raw_size) {
+        in.fail("section " + name + " does not decompress to its size");
+      }
+    } else {
+      in.fail("section " + name + " has an unknown encoding " + std::to_string(encoding));
     }
     if (!sections.emplace(std::move(name), std::move(raw)).second) in.fail("a section twice");
   }

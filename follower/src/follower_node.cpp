@@ -91,15 +91,7 @@ class FollowerNode {
   /// At the end of the run (the simulator said done) the checkpoint is not needed any more.
   void finish() {
     if (!checkpoint_.enabled() || !final_stamp_) return;
-    if (link_ && link_->queue().size() > 0) {
-      ROS_WARN("[%s] %zu packets (%zu bytes) never reached the base station; they stay in %s",
-               config_.robot_id.c_str(), link_->queue().size(), link_->queue().bytesWaiting(),
-               config_.link.queue_dir.c_str());
-    } else if (queue_in_checkpoint_) {
-      std::error_code ignored;
-      std::filesystem::remove_all(config_.link.queue_dir, ignored);
-    }
-    checkpoint_.remove();
+    checkpoint_.remove(link_ && link_->reportUnsent());  // the queue (a companion) kept then
   }
 
  private:
@@ -113,7 +105,7 @@ class FollowerNode {
     // the checkpoint's.
     if (checkpoint_.enabled() && config_.link.enabled && config_.link.queue_dir.empty()) {
       config_.link.queue_dir = (std::filesystem::path(config_.checkpoint.dir) / kLinkQueueFolder).string();
-      queue_in_checkpoint_ = true;
+      checkpoint_.setCompanion(config_.link.queue_dir);
     }
   }
 
@@ -122,10 +114,7 @@ class FollowerNode {
   template <typename Message>
   ros::Subscriber subscribe(const std::string& topic, std::uint32_t queue,
                             void (FollowerNode::*handle)(const boost::shared_ptr<const Message>&)) {
-    return nh_.subscribe<Message>(
-        topic, queue,
-        checkpoint_.journal().wrap<Message>(
-            topic, [this, handle](const boost::shared_ptr<const Message>& msg) { (this->*handle)(msg); }));
+    return ros_checkpoint::subscribeJournaled(nh_, checkpoint_, topic, queue, this, handle);
   }
 
   void onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
@@ -309,23 +298,10 @@ class FollowerNode {
   /// The sections of the checkpoint to resume, or nothing (then the run starts empty).
   std::optional<checkpoint::Sections> loadCheckpoint() {
     std::optional<checkpoint::Sections> resumed;
-    const bool loaded = checkpoint_.load([this, &resumed](const checkpoint::Sections& sections,
-                                                          const std::string& where) {
+    checkpoint_.load([this, &resumed](const checkpoint::Sections& sections, const std::string& where) {
       loadCoreState(sections, where);
       resumed = sections;
     });
-    if (!loaded && queue_in_checkpoint_) {
-      // That queue belongs to the map not resumed: its packets must not reach this run's base station.
-      namespace fs = std::filesystem;
-      std::error_code error;
-      const fs::path queue = config_.link.queue_dir;
-      if (fs::exists(queue, error)) {
-        fs::remove_all(queue.string() + ".old", error);
-        fs::rename(queue, queue.string() + ".old", error);
-        ROS_WARN("[%s] link queue %s moved to %s.old with the checkpoint not resumed",
-                 config_.robot_id.c_str(), queue.c_str(), queue.c_str());
-      }
-    }
     return resumed;
   }
 
@@ -333,9 +309,7 @@ class FollowerNode {
   /// changed). The plan and navigation state are published again at the next scan (latched).
   void loadCoreState(const checkpoint::Sections& sections, const std::string& where) {
     const auto reader = [&](const std::string& name) {
-      const auto section = sections.find(name);
-      if (section == sections.end()) throw InputError(where + ": no " + name + " section");
-      return bytes::Reader(section->second, where + " [" + name + "]");
+      return ros_checkpoint::NodeCheckpoint::section(sections, name, where);
     };
     bytes::Reader node_in = reader("node");
     NodeState node = readNodeState(node_in);
@@ -375,32 +349,30 @@ class FollowerNode {
   /// Replays the journal, then writes the starting checkpoint and tells the simulator's
   /// lockstep which frame was done last.
   void resume(bool resumed) {
-    const std::size_t replayed = checkpoint_.replayJournal();
-    if (link_) link_->endReplay();
-    if (resumed) {
-      ROS_INFO("[%s] resumed from %s (sim time %.1f s) and %zu messages journaled since",
-               config_.robot_id.c_str(), checkpoint_.path().c_str(), last_stamp_.toSec(), replayed);
-    }
-    last_checkpoint_stamp_ = last_stamp_;
-    writeCheckpoint();  // the starting point; empties the journal
-    if (!resumed || !last_ack_stamp_) return;
-    // A simulator in lockstep may wait for a frame this node never got. Told which frame was
-    // done last, once every input is connected, it sends that frame again rather than waiting
-    // out its timeout.
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kReacknowledgeWaitS);
-    reacknowledge_timer_ = nh_.createWallTimer(ros::WallDuration(0.02), [this, deadline](const ros::WallTimerEvent&) {
-      const bool connected = done_pub_.getNumSubscribers() > 0 && scan_sub_.getNumPublishers() > 0 &&
-                             odom_sub_.getNumPublishers() > 0 && imu_sub_.getNumPublishers() > 0 &&
-                             (!link_ || link_->connected());
-      if (!connected && ros::WallTime::now() < deadline) return;
-      reacknowledge_timer_.stop();
-      if (link_) link_->sendFrame(*last_ack_stamp_, false);
-      publishFrameDone(*last_ack_stamp_);
-    });
+    reacknowledge_timer_ = ros_checkpoint::resumeRobot(
+        nh_, checkpoint_, resumed, config_.robot_id, last_stamp_,
+        [this] {
+          if (link_) link_->endReplay();
+        },
+        [this] {
+          last_checkpoint_stamp_ = last_stamp_;
+          writeCheckpoint();
+        },
+        [this] {
+          return done_pub_.getNumSubscribers() > 0 && scan_sub_.getNumPublishers() > 0 &&
+                 odom_sub_.getNumPublishers() > 0 && imu_sub_.getNumPublishers() > 0 &&
+                 (!link_ || link_->connected());
+        },
+        last_ack_stamp_ ? std::function<void()>([this] {
+          if (link_) link_->sendFrame(*last_ack_stamp_, false);
+          publishFrameDone(*last_ack_stamp_);
+        })
+                        : std::function<void()>());
   }
 
   void writeCheckpoint() {
     using ros_checkpoint::NodeCheckpoint;
+    const auto started = std::chrono::steady_clock::now();  // the state's serialisation counts too
     checkpoint::Sections sections;
     NodeCheckpoint::addPart(sections, "node", [this](bytes::Writer& out) { writeNodeState(out); });
     NodeCheckpoint::addPart(sections, "mapper", [this](bytes::Writer& out) { mapper_->saveState(out); });
@@ -410,7 +382,7 @@ class FollowerNode {
     if (navigator_) {
       NodeCheckpoint::addPart(sections, "navigator", [this](bytes::Writer& out) { navigator_->saveState(out); });
     }
-    if (const std::optional<double> ms = checkpoint_.write(std::move(sections))) {
+    if (const std::optional<double> ms = checkpoint_.write(std::move(sections), started)) {
       checkpoint_timings_ms_.push_back(*ms);
     }
   }
@@ -654,13 +626,11 @@ class FollowerNode {
   static constexpr char kLinkQueueFolder[] = "link_queue";
   static constexpr char kNodeStateMagic[4] = {'M', 'L', 'F', 'N'};
   static constexpr std::uint32_t kNodeStateFormat = 1;
-  static constexpr double kReacknowledgeWaitS = 5.0;  // for the simulator to hear frame_done again [s]
 
   ros::NodeHandle nh_;
   FollowerNodeConfig config_;
   // Before every subscriber that writes to its journal.
   ros_checkpoint::NodeCheckpoint checkpoint_{"follower.ckpt"};
-  bool queue_in_checkpoint_ = false;  // link/queue_dir was empty: the queue is in checkpoint/dir
   std::optional<ros::Time> last_checkpoint_stamp_;
   std::optional<ros::Time> last_ack_stamp_;
   std::vector<double> checkpoint_timings_ms_;

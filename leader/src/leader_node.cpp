@@ -6,13 +6,17 @@
 // detects ramps in the camera's images, measures them with the LiDAR turn of the same time,
 // publishes every detection and, for each new ramp, its entrance as a goal for the follower.
 // At the end of a simulated run (and on shutdown) it writes the 2.5D map to export_dir.
+// With checkpoint/dir set it checkpoints its map every checkpoint/period_s and journals its
+// inputs, and a restarted node (respawn) resumes from the two.
 #include "multilevel_mapping/follower/sensor_conversions.hpp"
 #include "multilevel_mapping/leader/cloud_conversions.hpp"
 #include "multilevel_mapping/leader/leader_export.hpp"
 #include "multilevel_mapping/leader/node_config.hpp"
 #include "multilevel_mapping/leader/ramp_detector.hpp"
 #include "multilevel_mapping/leader/ramp_fusion.hpp"
+#include "multilevel_mapping/common/state_bytes.hpp"
 #include "multilevel_mapping/ros/link_ros.hpp"
+#include "multilevel_mapping/ros/node_checkpoint.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
 
 #include <multilevel_mapping/EdgeFeatures.h>
@@ -37,7 +41,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <deque>
+#include <filesystem>
 #include <map>
 #include <optional>
 
@@ -90,6 +96,13 @@ class LeaderNode {
     std::string ns = nh_.getNamespace();
     ns.erase(std::remove(ns.begin(), ns.end(), '/'), ns.end());
     loadLeaderNodeConfig(params, ns.empty() ? "leader" : ns, config_);
+    checkpoint_.configure(config_.robot_id, config_.checkpoint);
+    // A resumed map needs the link queue it fed: without a folder of its own the queue lives in
+    // the checkpoint's.
+    if (checkpoint_.enabled() && config_.link.enabled && config_.link.queue_dir.empty()) {
+      config_.link.queue_dir = (std::filesystem::path(config_.checkpoint.dir) / kLinkQueueFolder).string();
+      checkpoint_.setCompanion(config_.link.queue_dir);
+    }
     pose_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(topics::kPose, 100);
     scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>(topics::kScan, 100);
     features_pub_ = nh_.advertise<multilevel_mapping::EdgeFeatures>(topics::kEdgeFeatures, 10);
@@ -97,20 +110,42 @@ class LeaderNode {
     ramps_pub_ = nh_.advertise<multilevel_mapping::SurfaceRamps>(topics::kSurfaceRamps, 1, true);
     timing_pub_ = nh_.advertise<multilevel_mapping::Timing>(topics::kTiming, 10);
     // Deep queues: a mapper would rather lag than lose turns.
-    points_sub_ = nh_.subscribe(topics::kPoints, 100, &LeaderNode::onCloud, this);
-    odom_sub_ = nh_.subscribe(topics::kOdom, 2000, &LeaderNode::onOdometry, this);
-    imu_sub_ = nh_.subscribe(topics::kImu, 2000, &LeaderNode::onImu, this);
-    status_sub_ = nh_.subscribe(topics::kSimStatus, 1, &LeaderNode::onSimStatus, this);
+    points_sub_ = subscribe<sensor_msgs::PointCloud2>(topics::kPoints, 100, &LeaderNode::onCloud);
+    odom_sub_ = subscribe<nav_msgs::Odometry>(topics::kOdom, 2000, &LeaderNode::onOdometry);
+    imu_sub_ = subscribe<sensor_msgs::Imu>(topics::kImu, 2000, &LeaderNode::onImu);
+    status_sub_ = subscribe<multilevel_mapping::SimStatus>(topics::kSimStatus, 1, &LeaderNode::onSimStatus);
     // After the subscriptions: a lockstep simulator starts once this topic has a publisher and
     // its publisher is connected to the sensor topics it subscribes to (per the master).
     done_pub_ = nh_.advertise<std_msgs::Header>(topics::kFrameDone, 100);
-    if (config_.link.enabled) link_.emplace(nh_, config_.robot_id, config_.link);
     startRampDetector();
+    std::optional<checkpoint::Sections> resumed;
+    if (checkpoint_.enabled()) resumed = loadCheckpoint();
+    if (config_.link.enabled) {
+      link_.emplace(nh_, config_.robot_id, config_.link);
+      if (resumed) {
+        checkpoint_.loadPart(*resumed, "link", [this](bytes::Reader& in) { link_->loadState(in); });
+      }
+    }
+    if (checkpoint_.enabled()) resume(resumed.has_value());
   }
 
   ~LeaderNode() { exportMap(); }
 
+  /// At the end of the run (the simulator said done) the checkpoint is not needed any more.
+  void finish() {
+    if (!checkpoint_.enabled() || !final_stamp_) return;
+    checkpoint_.remove(link_ && link_->reportUnsent());  // the queue (a companion) kept then
+  }
+
  private:
+  // Every input but the camera goes through the journal (once the checkpoint folder is set): a
+  // restarted leader replays what came after its checkpoint.
+  template <typename Message>
+  ros::Subscriber subscribe(const std::string& topic, std::uint32_t queue,
+                            void (LeaderNode::*handle)(const boost::shared_ptr<const Message>&)) {
+    return ros_checkpoint::subscribeJournaled(nh_, checkpoint_, topic, queue, this, handle);
+  }
+
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     const ros::Time stamp = msg->header.stamp;
     if (link_) link_->countRawSensorBytes(ros::serialization::serializationLength(*msg));
@@ -188,14 +223,17 @@ class LeaderNode {
 
   void processReady() {
     if (!mapper_) return;
-    sync_.setImuExpected(imu_sub_.getNumPublishers() > 0);
+    // A replay waits for the IMU as the live run did (the checkpoint holds whether it did).
+    if (!checkpoint_.replaying()) sync_.setImuExpected(imu_sub_.getNumPublishers() > 0);
     for (const SyncedCloud& input : sync_.popReady()) {
       const LeaderScanResult result = mapper_->processCloud(input);
       const ros::Time stamp(input.cloud.stamp_s);
       last_stamp_ = stamp;
       warnAbout(result, input);
-      scan_timings_ms_.push_back(result.times_ms.scan + result.times_ms.grid);
-      odometry_timings_ms_.push_back(result.times_ms.odometry);
+      if (!checkpoint_.replaying()) {  // replayed turns were timed before the crash
+        scan_timings_ms_.push_back(result.times_ms.scan + result.times_ms.grid);
+        odometry_timings_ms_.push_back(result.times_ms.odometry);
+      }
       publishPose(result, input, stamp);
       rememberCloud(input, result.T_map_base);
       scan_pub_.publish(toLaserScanMsg(result.features.pseudo_scan, lidar_frame_));
@@ -208,6 +246,11 @@ class LeaderNode {
       if ((stamp - last_ramps_publish_).toSec() >= config_.ramps_period_s) publishRamps();
       finishIfDue();
       acknowledge(stamp);
+      if (checkpoint_.enabled() && !checkpoint_.replaying() &&
+          (!last_checkpoint_stamp_ || (stamp - *last_checkpoint_stamp_).toSec() >= config_.checkpoint.period_s)) {
+        last_checkpoint_stamp_ = stamp;
+        writeCheckpoint();
+      }
     }
     if (sync_.droppedClouds() > reported_dropped_) {
       reported_dropped_ = sync_.droppedClouds();
@@ -465,7 +508,14 @@ class LeaderNode {
 
   /// Tells the simulator's lockstep that the frame at `stamp` was consumed.
   void acknowledge(const ros::Time& stamp) {
+    last_ack_stamp_ = stamp;
+    // A replayed frame was acknowledged before the crash; resume() acknowledges the last.
+    if (checkpoint_.replaying()) return;
     if (link_) link_->sendFrame(stamp);  // the frame's packets go out before it is done
+    publishFrameDone(stamp);
+  }
+
+  void publishFrameDone(const ros::Time& stamp) {
     std_msgs::Header done;
     done.stamp = stamp;
     done.frame_id = ros::this_node::getName();
@@ -556,6 +606,162 @@ class LeaderNode {
     }
   }
 
+  // --- Checkpoints -------------------------------------------------------------------------
+  // <dir>/leader.ckpt holds the mapper, the cloud synchronizer, the gyro integrator, the ramp
+  // tracker, the node's bookkeeping and the link sender's as of a turn; <dir>/inputs.journal
+  // every cloud, odometry, IMU and sim status message taken in since (not the camera: ramps
+  // seen in the images between the checkpoint and the crash are seen again as the robot goes
+  // on). The link queue (<dir>/link_queue unless link/queue_dir is set) holds what was queued
+  // for the base station, also since the checkpoint: the replay does not queue it twice
+  // (LinkSender::loadState).
+
+  /// The sections of the checkpoint to resume, or nothing (then the run starts empty).
+  std::optional<checkpoint::Sections> loadCheckpoint() {
+    std::optional<checkpoint::Sections> resumed;
+    checkpoint_.load([this, &resumed](const checkpoint::Sections& sections, const std::string& where) {
+      loadCoreState(sections, where);
+      resumed = sections;
+    });
+    return resumed;
+  }
+
+  /// The mapper, synchronizer, gyro, ramp tracker and node state, all or nothing (InputError:
+  /// none changed).
+  void loadCoreState(const checkpoint::Sections& sections, const std::string& where) {
+    const auto reader = [&](const std::string& name) {
+      return ros_checkpoint::NodeCheckpoint::section(sections, name, where);
+    };
+    bytes::Reader node_in = reader("node");
+    const NodeState node = readNodeState(node_in);
+    std::optional<LeaderMapper> mapper;
+    LeaderMapperConfig mapper_config = config_.mapper;
+    if (node.T_base_lidar) {  // the mount was known: the mapper had started
+      const Vector3 rpy = rollPitchYawOf(*node.T_base_lidar);
+      for (int i = 0; i < 3; ++i) {
+        mapper_config.odometry.lidar_xyz_in_base_m[static_cast<std::size_t>(i)] = node.T_base_lidar->translation()[i];
+        mapper_config.odometry.lidar_rpy_in_base_rad[static_cast<std::size_t>(i)] = rpy[i];
+      }
+      mapper.emplace(mapper_config);
+      bytes::Reader mapper_in = reader("mapper");
+      mapper->loadState(mapper_in);
+    }
+    CloudSynchronizer sync;
+    bytes::Reader sync_in = reader("sync");
+    sync.loadState(sync_in);
+    follower::GyroYawIntegrator gyro;
+    bytes::Reader gyro_in = reader("gyro");
+    gyro.loadState(gyro_in);
+    RampTracker ramps(config_.ramp_match_m, config_.ramp_confirmations);
+    bytes::Reader ramps_in = reader("ramps");
+    ramps.loadState(ramps_in);
+    config_.mapper = mapper_config;
+    if (mapper) {
+      mapper_.emplace(std::move(*mapper));
+      lidar_frame_ = node.lidar_frame;
+      T_base_lidar_ = *node.T_base_lidar;
+    }
+    sync_ = std::move(sync);
+    gyro_yaw_ = std::move(gyro);
+    ramps_ = std::move(ramps);
+    final_stamp_ = node.final_stamp;
+    finished_ = node.finished;
+    last_stamp_ = node.last_stamp;
+    last_grid_publish_ = node.last_grid_publish;
+    last_ramps_publish_ = node.last_ramps_publish;
+    last_ack_stamp_ = node.last_ack_stamp;
+    published_ramps_ = node.published_ramps;
+    reported_dropped_ = node.reported_dropped;
+  }
+
+  /// Replays the journal, then writes the starting checkpoint and tells the simulator's
+  /// lockstep which frame was done last.
+  void resume(bool resumed) {
+    reacknowledge_timer_ = ros_checkpoint::resumeRobot(
+        nh_, checkpoint_, resumed, config_.robot_id, last_stamp_,
+        [this] {
+          if (link_) link_->endReplay();
+        },
+        [this] {
+          last_checkpoint_stamp_ = last_stamp_;
+          writeCheckpoint();
+        },
+        [this] {
+          return done_pub_.getNumSubscribers() > 0 && points_sub_.getNumPublishers() > 0 &&
+                 odom_sub_.getNumPublishers() > 0 && imu_sub_.getNumPublishers() > 0 &&
+                 (!link_ || link_->connected());
+        },
+        last_ack_stamp_ ? std::function<void()>([this] {
+          if (link_) link_->sendFrame(*last_ack_stamp_, false);
+          publishFrameDone(*last_ack_stamp_);
+        })
+                        : std::function<void()>());
+  }
+
+  void writeCheckpoint() {
+    using ros_checkpoint::NodeCheckpoint;
+    const auto started = std::chrono::steady_clock::now();  // the state's serialisation counts too
+    checkpoint::Sections sections;
+    NodeCheckpoint::addPart(sections, "node", [this](bytes::Writer& out) { writeNodeState(out); });
+    if (mapper_) {
+      NodeCheckpoint::addPart(sections, "mapper", [this](bytes::Writer& out) { mapper_->saveState(out); });
+    }
+    NodeCheckpoint::addPart(sections, "sync", [this](bytes::Writer& out) { sync_.saveState(out); });
+    NodeCheckpoint::addPart(sections, "gyro", [this](bytes::Writer& out) { gyro_yaw_.saveState(out); });
+    NodeCheckpoint::addPart(sections, "ramps", [this](bytes::Writer& out) { ramps_.saveState(out); });
+    if (link_) NodeCheckpoint::addPart(sections, "link", [this](bytes::Writer& out) { link_->saveState(out); });
+    if (const std::optional<double> ms = checkpoint_.write(std::move(sections), started)) {
+      checkpoint_timings_ms_.push_back(*ms);
+      publishTiming("leader_checkpoint", checkpoint_timings_ms_);
+    }
+  }
+
+  struct NodeState {
+    std::optional<Pose3> T_base_lidar;  // known: the LiDAR mount was looked up, the mapper started
+    std::string lidar_frame;
+    std::optional<ros::Time> final_stamp;
+    bool finished = false;
+    ros::Time last_stamp, last_grid_publish, last_ramps_publish;
+    std::optional<ros::Time> last_ack_stamp;
+    std::uint64_t published_ramps = 0;
+    std::uint64_t reported_dropped = 0;
+  };
+
+  void writeNodeState(bytes::Writer& out) const {
+    using namespace ros_checkpoint;
+    out.header(kNodeStateMagic, kNodeStateFormat);
+    bytes::writeOptionalPose(out, mapper_ ? std::optional<Pose3>(T_base_lidar_) : std::nullopt);
+    out.str(lidar_frame_);
+    writeOptionalTime(out, final_stamp_);
+    out.u8(finished_);
+    writeTime(out, last_stamp_);
+    writeTime(out, last_grid_publish_);
+    writeTime(out, last_ramps_publish_);
+    writeOptionalTime(out, last_ack_stamp_);
+    out.u64(published_ramps_);
+    out.u64(reported_dropped_);
+  }
+
+  static NodeState readNodeState(bytes::Reader& in) {
+    using namespace ros_checkpoint;
+    in.expectHeader(kNodeStateMagic, kNodeStateFormat, "leader node state");
+    NodeState state;
+    state.T_base_lidar = bytes::readOptionalPose<Pose3>(in, "LiDAR mount");
+    state.lidar_frame = in.str(1024);
+    state.final_stamp = readOptionalTime(in);
+    state.finished = bytes::readFlag(in, "finished");
+    state.last_stamp = readTime(in);
+    state.last_grid_publish = readTime(in);
+    state.last_ramps_publish = readTime(in);
+    state.last_ack_stamp = readOptionalTime(in);
+    state.published_ramps = in.u64();
+    state.reported_dropped = in.u64();
+    return state;
+  }
+
+  static constexpr char kLinkQueueFolder[] = "link_queue";
+  static constexpr char kNodeStateMagic[4] = {'M', 'L', 'L', 'N'};
+  static constexpr std::uint32_t kNodeStateFormat = 1;
+
   static constexpr std::size_t kMaxPendingImages = 8;
   static constexpr double kMaxImageCloudGapS = 0.15;
   static constexpr double kLevelPitchRad = 2.0 * M_PI / 180.0;  // flatter: standing on a floor
@@ -591,6 +797,11 @@ class LeaderNode {
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   ros::Publisher pose_pub_, scan_pub_, features_pub_, grid_pub_, ramps_pub_, timing_pub_, done_pub_;
   std::optional<link_ros::LinkSender> link_;  // config_.link.enabled
+  ros_checkpoint::NodeCheckpoint checkpoint_{"leader.ckpt"};
+  std::optional<ros::Time> last_checkpoint_stamp_;
+  std::optional<ros::Time> last_ack_stamp_;
+  std::vector<double> checkpoint_timings_ms_;
+  ros::WallTimer reacknowledge_timer_;
   ros::Publisher detections_pub_, ramp_goal_pub_;
   ros::Subscriber points_sub_, odom_sub_, imu_sub_, status_sub_, image_sub_, info_sub_;
 };
@@ -599,9 +810,12 @@ class LeaderNode {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "leader");
+  // Line by line to roslaunch: a node killed mid-run keeps its last log lines.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   try {
     mlm::leader::LeaderNode node{ros::NodeHandle(), ros::NodeHandle("~")};
     ros::spin();
+    node.finish();
   } catch (const mlm::InputError& e) {
     ROS_FATAL("leader: %s", e.what());
     return 1;

@@ -31,6 +31,7 @@ void loadLeaderNodeConfig(ConfigReader& reader, const std::string& default_robot
   reader.getSection("mapper", config.mapper, loadLeaderMapperConfig);
   reader.getSection("ramp_detector", config.ramp_detector, loadRampDetectorConfig);
   reader.getSection("link", config.link, link::loadLinkSenderConfig);
+  reader.getSection("checkpoint", config.checkpoint, checkpoint::loadCheckpointConfig);
   reader.get("ramp_match_m", config.ramp_match_m);
   reader.get("ramp_confirmations", config.ramp_confirmations);
   reader.rejectUnknownKeys();

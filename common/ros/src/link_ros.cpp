@@ -125,6 +125,13 @@ std::optional<std::uint64_t> LinkSender::takeReplayedSeq() {
   return (*replay_seq_)++;
 }
 
+bool LinkSender::reportUnsent() const {
+  if (queue_.size() == 0) return false;
+  ROS_WARN("[%s] %zu packets (%zu bytes) never reached the base station; they stay in %s",
+           robot_.c_str(), queue_.size(), queue_.bytesWaiting(), config_.queue_dir.c_str());
+  return true;
+}
+
 void LinkSender::endReplay() {
   if (!replay_seq_) return;
   if (*replay_seq_ >= queue_.nextSeq()) {  // caught up: every packet queued before is known again

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 
 namespace mlm::ros_checkpoint {
 
@@ -96,8 +97,25 @@ bool NodeCheckpoint::load(
       }
     }
   }
-  if (!resumed) fs::remove(fs::path(config_.dir) / kJournalFile, error);  // it went with that checkpoint
+  if (!resumed) {
+    fs::remove(fs::path(config_.dir) / kJournalFile, error);  // it went with that checkpoint
+    // The companion belongs to the map not resumed: a link queue's packets must not reach this
+    // run's base station.
+    if (!companion_.empty() && fs::exists(companion_, error)) {
+      fs::remove_all(companion_ + ".old", error);
+      fs::rename(companion_, companion_ + ".old", error);
+      ROS_WARN("%s: %s moved to %s.old with the checkpoint not resumed", node_.c_str(),
+               companion_.c_str(), companion_.c_str());
+    }
+  }
   return resumed;
+}
+
+bytes::Reader NodeCheckpoint::section(const checkpoint::Sections& sections, const std::string& name,
+                                      const std::string& where) {
+  const auto it = sections.find(name);
+  if (it == sections.end()) throw InputError(where + ": no " + name + " section");
+  return bytes::Reader(it->second, where + " [" + name + "]");
 }
 
 void NodeCheckpoint::loadPart(const checkpoint::Sections& sections, const std::string& name,
@@ -139,8 +157,8 @@ void NodeCheckpoint::addPart(checkpoint::Sections& sections, const std::string& 
   sections[name] = std::move(out.data());
 }
 
-std::optional<double> NodeCheckpoint::write(checkpoint::Sections sections) {
-  const auto start = std::chrono::steady_clock::now();
+std::optional<double> NodeCheckpoint::write(checkpoint::Sections sections,
+                                            std::chrono::steady_clock::time_point started) {
   const std::string run_id = runId();
   sections[kRunSection] = checkpoint::Bytes(run_id.begin(), run_id.end());
   const std::uint64_t generation = generation_ + 1;
@@ -158,15 +176,46 @@ std::optional<double> NodeCheckpoint::write(checkpoint::Sections sections) {
   // at its start tells the restarted node not to replay it.
   generation_ = generation;
   journal_.clear(generation);
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
 }
 
-void NodeCheckpoint::remove() {
+void NodeCheckpoint::remove(bool keep_companion) {
   if (!enabled()) return;
   std::error_code error;
+  if (!companion_.empty() && !keep_companion) fs::remove_all(companion_, error);
   fs::remove(path(), error);
   fs::remove(fs::path(config_.dir) / kJournalFile, error);
   fs::remove(config_.dir, error);  // when empty
+}
+
+ros::WallTimer reacknowledgeWhenConnected(ros::NodeHandle& nh, std::function<bool()> connected,
+                                          std::function<void()> reacknowledge, double wait_s) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(wait_s);
+  auto done = std::make_shared<bool>(false);
+  return nh.createWallTimer(
+      ros::WallDuration(0.02),
+      [connected = std::move(connected), reacknowledge = std::move(reacknowledge), deadline, done](
+          const ros::WallTimerEvent&) {
+        if (*done || (!connected() && ros::WallTime::now() < deadline)) return;
+        *done = true;
+        reacknowledge();
+      });
+}
+
+ros::WallTimer resumeRobot(ros::NodeHandle& nh, NodeCheckpoint& checkpoint, bool resumed,
+                           const std::string& robot, const ros::Time& last_stamp,
+                           const std::function<void()>& end_link_replay,
+                           const std::function<void()>& write, std::function<bool()> connected,
+                           std::function<void()> reacknowledge) {
+  const std::size_t replayed = checkpoint.replayJournal();
+  end_link_replay();
+  if (resumed) {
+    ROS_INFO("[%s] resumed from %s (sim time %.1f s) and %zu messages journaled since",
+             robot.c_str(), checkpoint.path().c_str(), last_stamp.toSec(), replayed);
+  }
+  write();  // the starting point; empties the journal
+  if (!resumed || !reacknowledge) return {};
+  return reacknowledgeWhenConnected(nh, std::move(connected), std::move(reacknowledge));
 }
 
 }  // namespace mlm::ros_checkpoint

@@ -2,6 +2,7 @@
 // the shipped file.
 #pragma once
 
+#include "multilevel_mapping/common/checkpoint_config.hpp"
 #include "multilevel_mapping/common/config.hpp"
 #include "multilevel_mapping/common/link_config.hpp"
 #include "multilevel_mapping/leader/leader_mapper.hpp"
@@ -37,6 +38,10 @@ struct LeaderNodeConfig {
   /// A ramp is new (its entrance sent as the follower's goal) at this many detections.
   int ramp_confirmations = 3;
   link::LinkSenderConfig link;  ///< section `link`: grids and poses to the base station
+  /// Section `checkpoint`: the mapper (LiDAR odometry, voxel, surface and level maps), the
+  /// cloud synchronizer, the ramp tracker and the link's bookkeeping, so that a leader killed
+  /// mid-run (and respawned) goes on with its map.
+  checkpoint::CheckpointConfig checkpoint;
 };
 
 /// Reads the keys above (section `mapper` as loadLeaderMapperConfig; the ramp detector's

@@ -53,6 +53,9 @@ class LinkSender {
   void setRunDone() { run_done_ = true; }
 
   const link::OutboundQueue& queue() const { return queue_; }
+  /// At the end of a run: whether packets never reached the base station (a warning then says
+  /// how many and where they stay).
+  bool reportUnsent() const;
   /// The uplink has a subscriber and the downlink a publisher (a relay or the base station).
   bool connected() const { return uplink_pub_.getNumSubscribers() > 0 && downlink_sub_.getNumPublishers() > 0; }
 

@@ -11,8 +11,11 @@
 #include "multilevel_mapping/common/checkpoint_file.hpp"
 #include "multilevel_mapping/ros/input_journal.hpp"
 
+#include <ros/node_handle.h>
 #include <ros/time.h>
+#include <ros/wall_timer.h>
 
+#include <chrono>
 #include <functional>
 #include <optional>
 #include <string>
@@ -30,6 +33,9 @@ class NodeCheckpoint {
   }
 
   bool enabled() const { return !config_.dir.empty(); }
+  /// A folder that belongs with the checkpoint's map (a robot's link queue kept in the
+  /// checkpoint folder): moved to <folder>.old, with a warning, when load() does not resume.
+  void setCompanion(std::string folder) { companion_ = std::move(folder); }
   const checkpoint::CheckpointConfig& config() const { return config_; }
   std::string path() const;
   /// What the node's subscriptions go through (see InputJournal::wrap).
@@ -42,6 +48,9 @@ class NodeCheckpoint {
   /// whether it was resumed; when not, the checkpoint is moved to <file>.old (with a warning
   /// saying why) and the journal that went with it is removed.
   bool load(const std::function<void(const checkpoint::Sections&, const std::string& where)>& apply);
+  /// A reader of section `name`; InputError when there is none (`where` names the checkpoint).
+  static bytes::Reader section(const checkpoint::Sections& sections, const std::string& name,
+                               const std::string& where);
   /// Runs `apply` on section `name` of `sections`; a missing or bad section is logged and
   /// skipped (that part of the node starts fresh, the others resume).
   void loadPart(const checkpoint::Sections& sections, const std::string& name,
@@ -54,11 +63,14 @@ class NodeCheckpoint {
   static void addPart(checkpoint::Sections& sections, const std::string& name,
                       const std::function<void(bytes::Writer&)>& save);
   /// Writes `sections` (with the run's id) and empties the journal. Returns the milliseconds
-  /// it took, or nothing when it could not write (logged; the journal keeps what came since the
+  /// since `started` (the node's serialisation of its state, when it started the clock before
+  /// that), or nothing when it could not write (logged; the journal keeps what came since the
   /// last one).
-  std::optional<double> write(checkpoint::Sections sections);
-  /// The run is over: the checkpoint and journal go, and the folder when that leaves it empty.
-  void remove();
+  std::optional<double> write(checkpoint::Sections sections,
+                              std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now());
+  /// The run is over: the checkpoint and journal go, the companion folder too unless
+  /// `keep_companion`, and the folder when that leaves it empty.
+  void remove(bool keep_companion = false);
 
  private:
   void moveAside(const std::string& why) const;
@@ -66,10 +78,41 @@ class NodeCheckpoint {
   std::string node_;
   checkpoint::CheckpointConfig config_;
   std::string file_;
+  std::string companion_;
   ros_journal::InputJournal journal_;
   /// Of the checkpoint last written or resumed; the journal starts with it (see InputJournal).
   std::uint64_t generation_ = 0;
 };
+
+/// Subscribes `handle` of `node` to `topic` through the checkpoint's journal (see
+/// InputJournal::wrap): a restarted node replays what came after its checkpoint.
+template <typename Message, typename Node>
+ros::Subscriber subscribeJournaled(ros::NodeHandle& nh, NodeCheckpoint& checkpoint,
+                                   const std::string& topic, std::uint32_t queue, Node* node,
+                                   void (Node::*handle)(const boost::shared_ptr<const Message>&)) {
+  return nh.subscribe<Message>(
+      topic, queue,
+      checkpoint.journal().wrap<Message>(
+          topic, [node, handle](const boost::shared_ptr<const Message>& msg) { (node->*handle)(msg); }));
+}
+
+/// After a resume, a simulator in lockstep may wait for a frame the node never got. Told which
+/// frame was done last, it sends that frame again rather than waiting out its timeout: the
+/// timer calls `reacknowledge` once, when `connected` holds (every input and the
+/// acknowledgement topic connected again) or after `wait_s` of wall time.
+ros::WallTimer reacknowledgeWhenConnected(ros::NodeHandle& nh, std::function<bool()> connected,
+                                          std::function<void()> reacknowledge, double wait_s = 5.0);
+
+/// What a robot's node does once it loaded its checkpoint (or found none): replays the journal,
+/// ends the link's replay (`end_link_replay`), says so in the log, writes the starting checkpoint
+/// (`write`, which empties the journal) and, when it resumed and had acknowledged a frame,
+/// acknowledges that frame again once connected (reacknowledgeWhenConnected). Returns that
+/// timer, which the node must keep.
+ros::WallTimer resumeRobot(ros::NodeHandle& nh, NodeCheckpoint& checkpoint, bool resumed,
+                           const std::string& robot, const ros::Time& last_stamp,
+                           const std::function<void()>& end_link_replay,
+                           const std::function<void()>& write, std::function<bool()> connected,
+                           std::function<void()> reacknowledge);
 
 /// The ROS master's run (roslaunch sets /run_id when it starts the master): a respawned node,
 /// or one restarted on its own against the same master, has the same; a new launch of the whole
