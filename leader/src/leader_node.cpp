@@ -677,24 +677,13 @@ class LeaderNode {
   /// lockstep which frame was done last.
   void resume(bool resumed) {
     reacknowledge_timer_ = ros_checkpoint::resumeRobot(
-        nh_, checkpoint_, resumed, config_.robot_id, last_stamp_,
-        [this] {
-          if (link_) link_->endReplay();
-        },
+        nh_, checkpoint_, resumed, config_.robot_id, last_stamp_, last_ack_stamp_,
+        link_ ? &*link_ : nullptr, {points_sub_, odom_sub_, imu_sub_}, done_pub_,
         [this] {
           last_checkpoint_stamp_ = last_stamp_;
           writeCheckpoint();
         },
-        [this] {
-          return done_pub_.getNumSubscribers() > 0 && points_sub_.getNumPublishers() > 0 &&
-                 odom_sub_.getNumPublishers() > 0 && imu_sub_.getNumPublishers() > 0 &&
-                 (!link_ || link_->connected());
-        },
-        last_ack_stamp_ ? std::function<void()>([this] {
-          if (link_) link_->sendFrame(*last_ack_stamp_, false);
-          publishFrameDone(*last_ack_stamp_);
-        })
-                        : std::function<void()>());
+        [this](const ros::Time& stamp) { publishFrameDone(stamp); });
   }
 
   void writeCheckpoint() {

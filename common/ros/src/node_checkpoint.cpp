@@ -5,6 +5,7 @@
 #include <ros/console.h>
 #include <ros/param.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -204,18 +205,30 @@ ros::WallTimer reacknowledgeWhenConnected(ros::NodeHandle& nh, std::function<boo
 
 ros::WallTimer resumeRobot(ros::NodeHandle& nh, NodeCheckpoint& checkpoint, bool resumed,
                            const std::string& robot, const ros::Time& last_stamp,
-                           const std::function<void()>& end_link_replay,
-                           const std::function<void()>& write, std::function<bool()> connected,
-                           std::function<void()> reacknowledge) {
+                           const std::optional<ros::Time>& last_ack, link_ros::LinkSender* link,
+                           std::vector<ros::Subscriber> inputs, ros::Publisher done,
+                           const std::function<void()>& write,
+                           std::function<void(const ros::Time&)> publish_done) {
   const std::size_t replayed = checkpoint.replayJournal();
-  end_link_replay();
+  if (link) link->endReplay();
   if (resumed) {
     ROS_INFO("[%s] resumed from %s (sim time %.1f s) and %zu messages journaled since",
              robot.c_str(), checkpoint.path().c_str(), last_stamp.toSec(), replayed);
   }
   write();  // the starting point; empties the journal
-  if (!resumed || !reacknowledge) return {};
-  return reacknowledgeWhenConnected(nh, std::move(connected), std::move(reacknowledge));
+  if (!resumed || !last_ack) return {};
+  return reacknowledgeWhenConnected(
+      nh,
+      [inputs = std::move(inputs), done, link] {
+        return done.getNumSubscribers() > 0 &&
+               std::all_of(inputs.begin(), inputs.end(),
+                           [](const ros::Subscriber& input) { return input.getNumPublishers() > 0; }) &&
+               (!link || link->connected());
+      },
+      [&last_ack, link, publish_done = std::move(publish_done)] {
+        if (link) link->sendFrame(*last_ack, false);
+        publish_done(*last_ack);
+      });
 }
 
 }  // namespace mlm::ros_checkpoint

@@ -10,6 +10,7 @@
 #include "multilevel_mapping/common/checkpoint_config.hpp"
 #include "multilevel_mapping/common/checkpoint_file.hpp"
 #include "multilevel_mapping/ros/input_journal.hpp"
+#include "multilevel_mapping/ros/link_ros.hpp"
 
 #include <ros/node_handle.h>
 #include <ros/time.h>
@@ -19,6 +20,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace mlm::ros_checkpoint {
 
@@ -104,15 +106,18 @@ ros::WallTimer reacknowledgeWhenConnected(ros::NodeHandle& nh, std::function<boo
                                           std::function<void()> reacknowledge, double wait_s = 5.0);
 
 /// What a robot's node does once it loaded its checkpoint (or found none): replays the journal,
-/// ends the link's replay (`end_link_replay`), says so in the log, writes the starting checkpoint
-/// (`write`, which empties the journal) and, when it resumed and had acknowledged a frame,
-/// acknowledges that frame again once connected (reacknowledgeWhenConnected). Returns that
-/// timer, which the node must keep.
+/// ends the link's replay, says so in the log and writes the starting checkpoint (`write`,
+/// which empties the journal). When it resumed and had acknowledged a frame (`last_ack`, read
+/// when the timer fires), it tells the simulator again once `done` has a subscriber, every one
+/// of `inputs` a publisher and the link is connected (reacknowledgeWhenConnected): the link
+/// sends that frame (without waiting for its downlink) and `publish_done` acknowledges it.
+/// Returns that timer, which the node must keep.
 ros::WallTimer resumeRobot(ros::NodeHandle& nh, NodeCheckpoint& checkpoint, bool resumed,
                            const std::string& robot, const ros::Time& last_stamp,
-                           const std::function<void()>& end_link_replay,
-                           const std::function<void()>& write, std::function<bool()> connected,
-                           std::function<void()> reacknowledge);
+                           const std::optional<ros::Time>& last_ack, link_ros::LinkSender* link,
+                           std::vector<ros::Subscriber> inputs, ros::Publisher done,
+                           const std::function<void()>& write,
+                           std::function<void(const ros::Time&)> publish_done);
 
 /// The ROS master's run (roslaunch sets /run_id when it starts the master): a respawned node,
 /// or one restarted on its own against the same master, has the same; a new launch of the whole
