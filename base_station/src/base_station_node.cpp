@@ -8,6 +8,7 @@
 #include "robot_localization_ros.hpp"
 
 #include "multilevel_mapping/base_station/node_config.hpp"
+#include "multilevel_mapping/base_station/ramp_goals.hpp"
 #include "multilevel_mapping/common/checkpoint_file.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/state_bytes.hpp"
@@ -151,6 +152,7 @@ class BaseStationNode {
 
   /// Each leader's ramp entrances go to the followers (the robots that are not leaders).
   void relayRampGoalsOfLeaders() {
+    std::vector<std::string> followers;
     for (const std::string& robot : config_.robots) {
       if (std::find(config_.leaders.begin(), config_.leaders.end(), robot) != config_.leaders.end()) {
         subs_.push_back(subscribe<geometry_msgs::PoseStamped>(
@@ -164,15 +166,16 @@ class BaseStationNode {
       } else {
         goal_pubs_[robot] = nh_.advertise<geometry_msgs::PoseStamped>(
             "/" + robot + "/" + topics::kRampGoal, 10, true);
-        followers_.push_back(robot);
-        goals_sent_[robot] = 0;
+        followers.push_back(robot);
       }
     }
+    ramp_goals_.emplace(std::move(followers), config_.ramp_goals);
   }
 
-  /// Moves each waiting goal from its leader's map into the map of the follower that was sent
-  /// the fewest goals so far (the first in `robots` on a tie), once both maps are placed; a goal
-  /// in another frame than the leader's map is dropped with a warning.
+  /// Moves each waiting goal from its leader's map into the map of the follower that
+  /// RampGoalAssigner picks (the one sent the fewest so far, the first in `robots` on a tie),
+  /// once both maps are placed. An entrance of a ramp already sent (by this leader or another)
+  /// goes to nobody; a goal in another frame than the leader's map is dropped with a warning.
   void relayRampGoals() {
     for (auto it = pending_goals_.begin(); it != pending_goals_.end();) {
       const auto& [leader, goal] = *it;
@@ -186,29 +189,39 @@ class BaseStationNode {
         continue;
       }
       const std::optional<Pose3> T_map_leadermap = station_->robotPose(leader);
-      std::optional<std::string> chosen;
-      for (const std::string& follower : followers_) {
-        if (station_->robotPose(follower) &&
-            (!chosen || goals_sent_.at(follower) < goals_sent_.at(*chosen))) {
-          chosen = follower;
-        }
-      }
-      if (!T_map_leadermap || !chosen) {  // kept until both maps are placed
+      if (!T_map_leadermap) {  // kept until the leader's map is placed
         ++it;
         continue;
       }
-      const Pose3 T_followermap_goal = station_->robotPose(*chosen)->inverse() * *T_map_leadermap *
-                                       ros_conversions::fromPoseMsg(goal.pose);
-      geometry_msgs::PoseStamped out;
-      out.header.stamp = goal.header.stamp;
-      out.header.frame_id = *chosen + "/map";
-      out.pose = ros_conversions::toPoseMsg(T_followermap_goal);
-      goal_pubs_.at(*chosen).publish(out);
-      ++goals_sent_[*chosen];
+      const Pose3 T_map_goal = *T_map_leadermap * ros_conversions::fromPoseMsg(goal.pose);
+      const RampGoalAssigner::Decision decision = ramp_goals_->assign(
+          leader, T_map_goal,
+          [this](const std::string& follower) { return station_->robotPose(follower).has_value(); });
+      using Kind = RampGoalAssigner::Decision::Kind;
+      if (decision.kind == Kind::kWait) {  // kept until a follower's map is placed
+        ++it;
+        continue;
+      }
+      const RampGoalAssigner::Ramp& ramp = ramp_goals_->ramps()[decision.ramp];
+      if (decision.kind == Kind::kSameRamp) {
+        ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) in map is %s's (%.2f, %.2f), "
+                 "already sent to %s: not sent again", leader.c_str(),
+                 T_map_goal.translation().x(), T_map_goal.translation().y(), ramp.leader.c_str(),
+                 ramp.T_map_entrance.translation().x(), ramp.T_map_entrance.translation().y(),
+                 ramp.follower.c_str());
+      } else {
+        const Pose3 T_followermap_goal = station_->robotPose(decision.follower)->inverse() * T_map_goal;
+        geometry_msgs::PoseStamped out;
+        out.header.stamp = goal.header.stamp;
+        out.header.frame_id = decision.follower + "/map";
+        out.pose = ros_conversions::toPoseMsg(T_followermap_goal);
+        goal_pubs_.at(decision.follower).publish(out);
+        ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) sent to %s as (%.2f, %.2f) in %s",
+                 leader.c_str(), goal.pose.position.x, goal.pose.position.y,
+                 decision.follower.c_str(), out.pose.position.x, out.pose.position.y,
+                 out.header.frame_id.c_str());
+      }
       relayed_goals_.insert({leader, goal.header.stamp.toNSec()});
-      ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) sent to %s as (%.2f, %.2f) in %s",
-               leader.c_str(), goal.pose.position.x, goal.pose.position.y, chosen->c_str(),
-               out.pose.position.x, out.pose.position.y, out.header.frame_id.c_str());
       it = pending_goals_.erase(it);
     }
   }
@@ -601,11 +614,7 @@ class BaseStationNode {
       out.u64(state.initial_pose.size());
       out.raw(state.initial_pose.data(), state.initial_pose.size());
     }
-    out.u64(goals_sent_.size());
-    for (const auto& [follower, count] : goals_sent_) {
-      out.str(follower);
-      out.i32(count);
-    }
+    ramp_goals_->save(out);
     out.u64(relayed_goals_.size());
     for (const auto& [leader, stamp_ns] : relayed_goals_) {
       out.str(leader);
@@ -640,11 +649,8 @@ class BaseStationNode {
       const std::uint8_t* bytes = in.raw(size);
       state.initial_pose.assign(bytes, bytes + size);
     }
-    std::map<std::string, int> goals_sent;
-    for (std::size_t i = count(8); i > 0; --i) {
-      const std::string follower = in.str(256);
-      goals_sent[follower] = in.i32();
-    }
+    RampGoalAssigner ramp_goals = *ramp_goals_;
+    ramp_goals.load(in);
     std::set<std::pair<std::string, std::uint64_t>> relayed;
     for (std::size_t i = count(12); i > 0; --i) {
       std::string leader = in.str(256);
@@ -675,15 +681,13 @@ class BaseStationNode {
       kept.has_pose = state.has_pose;
       kept.initial_pose = std::move(state.initial_pose);
     }
-    for (const auto& [follower, sent] : goals_sent) {
-      if (goals_sent_.count(follower) != 0) goals_sent_[follower] = sent;
-    }
+    ramp_goals_ = std::move(ramp_goals);
     relayed_goals_ = std::move(relayed);
     pending_goals_ = std::move(pending);
   }
 
   static constexpr char kNodeStateMagic[4] = {'M', 'L', 'B', 'N'};
-  static constexpr std::uint32_t kNodeStateFormat = 1;
+  static constexpr std::uint32_t kNodeStateFormat = 2;  // 2: RampGoalAssigner's ramps
 
   bool exportRun(const char* reason) {
     RunInfo info;
@@ -725,8 +729,7 @@ class BaseStationNode {
   ros::Subscriber ramps_sub_;
   std::vector<std::pair<std::string, geometry_msgs::PoseStamped>> pending_goals_;  // (leader, goal)
   std::map<std::string, ros::Publisher> goal_pubs_;  // per follower
-  std::vector<std::string> followers_;              // the robots that are not leaders
-  std::map<std::string, int> goals_sent_;            // per follower
+  std::optional<RampGoalAssigner> ramp_goals_;      // which follower goes to which ramp
   multilevel_mapping::SurfaceRamps::ConstPtr pending_ramps_;  // not yet in the layout
   std::size_t layout_ramps_ = 0;
   ros::Publisher merged_pub_;

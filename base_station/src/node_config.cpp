@@ -45,6 +45,11 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
   }
   reader.getSection("localization", config.localization, loadLocalizationNodeConfig);
   reader.getSection("checkpoint", config.checkpoint, checkpoint::loadCheckpointConfig);
+  reader.getSection("ramp_goals", config.ramp_goals, [](ConfigReader& section, RampGoalConfig& goals) {
+    section.get("same_ramp_radius_m", goals.same_ramp_radius_m);
+    section.rejectUnknownKeys();
+    if (!(goals.same_ramp_radius_m > 0.0)) section.fail("same_ramp_radius_m", "must be positive");
+  });
   reader.rejectUnknownKeys();
   if (config.robots.empty()) reader.fail("robots", "list at least one robot namespace");
   for (const std::string& leader : config.leaders) {

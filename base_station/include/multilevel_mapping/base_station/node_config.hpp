@@ -3,6 +3,7 @@
 #pragma once
 
 #include "multilevel_mapping/base_station/base_station.hpp"
+#include "multilevel_mapping/base_station/ramp_goals.hpp"
 #include "multilevel_mapping/base_station/robot_localizer.hpp"
 #include "multilevel_mapping/base_station/scan_observation.hpp"
 #include "multilevel_mapping/common/checkpoint_config.hpp"
@@ -56,6 +57,7 @@ struct BaseStationNodeConfig {
   CheckpointConfig checkpoint;        ///< section `checkpoint`
   BaseStationConfig core;             ///< section `merger`
   LocalizationNodeConfig localization;  ///< section `localization`
+  RampGoalConfig ramp_goals;          ///< section `ramp_goals`: the leaders' ramps to followers
 };
 
 /// Reads the keys of LocalizationNodeConfig; throws InputError on an unknown key or a bad value.

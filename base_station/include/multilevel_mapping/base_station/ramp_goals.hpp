@@ -1,0 +1,69 @@
+// Which follower drives to which ramp. Each leader reports the entrance of every new ramp it
+// confirms; with several leaders, two of them may confirm the same ramp. The assigner takes the
+// entrances in the merged map frame, sends each ramp to exactly one follower (the one sent the
+// fewest so far, among those whose map is placed) and recognises a ramp it has already sent by
+// its entrance, so that no two followers are sent to the same ramp.
+#pragma once
+
+#include "multilevel_mapping/common/byte_io.hpp"
+#include "multilevel_mapping/common/types.hpp"
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace mlm::base_station {
+
+struct RampGoalConfig {
+  /// Two entrances this close (3D, in the merged map) are one ramp [m]. Ramps narrower apart
+  /// than this count as one; the entrance of a ramp seen by two leaders differs by their
+  /// placement errors plus the detector's (about 0.3 m).
+  double same_ramp_radius_m = 2.0;
+};
+
+class RampGoalAssigner {
+ public:
+  struct Ramp {
+    Pose3 T_map_entrance;  ///< the first report of it, in the merged map
+    std::string leader;    ///< who reported it first
+    std::string follower;  ///< who was sent there
+  };
+
+  struct Decision {
+    enum class Kind {
+      kSend,      ///< send it to `follower`
+      kSameRamp,  ///< already sent: ramps()[ramp] is the same ramp; send nothing
+      kWait,      ///< no follower's map is placed yet: ask again later
+    };
+    Kind kind = Kind::kWait;
+    std::string follower;  ///< kSend: the follower
+    std::size_t ramp = 0;  ///< kSend, kSameRamp: index into ramps()
+  };
+
+  /// `followers` in order of preference on a tie. Throws InputError on a bad config.
+  RampGoalAssigner(std::vector<std::string> followers, RampGoalConfig config = {});
+
+  /// Decides about one leader's entrance (in the merged map). `placed(follower)` says whether
+  /// that follower's map is placed in the merged map (a goal can be moved into its frame).
+  /// A kSend is recorded: the same entrance asked again is kSameRamp.
+  Decision assign(const std::string& leader, const Pose3& T_map_entrance,
+                  const std::function<bool(const std::string&)>& placed);
+
+  const std::vector<Ramp>& ramps() const { return ramps_; }
+  const std::vector<std::string>& followers() const { return followers_; }
+  /// Goals sent to `follower` so far (0 for a robot that is not a follower).
+  int goalsSent(const std::string& follower) const;
+
+  /// The ramps sent so far, for a checkpoint. load() is all or nothing: on bad bytes it throws
+  /// InputError and changes nothing; a ramp sent to a robot that is not a follower is an error.
+  void save(bytes::Writer& out) const;
+  void load(bytes::Reader& in);
+
+ private:
+  std::vector<std::string> followers_;
+  RampGoalConfig config_;
+  std::vector<Ramp> ramps_;
+};
+
+}  // namespace mlm::base_station

@@ -1,0 +1,112 @@
+// RampGoalAssigner: each ramp goes to one follower, however many leaders report it.
+#include "multilevel_mapping/base_station/ramp_goals.hpp"
+
+#include "multilevel_mapping/common/errors.hpp"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+namespace mlm::base_station {
+namespace {
+
+using Kind = RampGoalAssigner::Decision::Kind;
+
+Pose3 entrance(double x, double y, double z, double yaw) {
+  return makePose3(Vector3(x, y, z), 0.0, 0.0, yaw);
+}
+
+const auto kAllPlaced = [](const std::string&) { return true; };
+
+TEST(RampGoalAssigner, SendsEachRampToTheFollowerSentTheFewest) {
+  RampGoalAssigner assigner({"f1", "f2", "f3"});
+  const Pose3 ramps[] = {entrance(6, 9.5, 0, 1.57), entrance(34, 7.2, 0, 1.57),
+                         entrance(9.2, 18, 0.8, 0), entrance(28.5, 18, 1.2, 3.14)};
+  std::vector<std::string> sent_to;
+  for (const Pose3& ramp : ramps) {
+    const auto decision = assigner.assign("leader", ramp, kAllPlaced);
+    ASSERT_EQ(decision.kind, Kind::kSend);
+    sent_to.push_back(decision.follower);
+  }
+  EXPECT_EQ(sent_to, (std::vector<std::string>{"f1", "f2", "f3", "f1"}));
+  EXPECT_EQ(assigner.goalsSent("f1"), 2);
+  EXPECT_EQ(assigner.goalsSent("f3"), 1);
+  EXPECT_EQ(assigner.goalsSent("leader"), 0);
+}
+
+TEST(RampGoalAssigner, TheSameRampFromASecondLeaderGoesToNobody) {
+  RampGoalAssigner assigner({"f1", "f2"});
+  const auto first = assigner.assign("leader_1", entrance(6, 9.5, 0, 1.57), kAllPlaced);
+  ASSERT_EQ(first.kind, Kind::kSend);
+  // The other leader's map is placed 0.6 m off, and its detector 0.3 m: still the same ramp.
+  const auto second = assigner.assign("leader_2", entrance(6.5, 9.1, 0.05, 1.5), kAllPlaced);
+  EXPECT_EQ(second.kind, Kind::kSameRamp);
+  EXPECT_EQ(second.ramp, first.ramp);
+  // The entrance at its top (a leader coming down it), 4.5 m up the ramp, is another goal.
+  const auto top = assigner.assign("leader_2", entrance(6, 14, 0.8, -1.57), kAllPlaced);
+  EXPECT_EQ(top.kind, Kind::kSend);
+  EXPECT_EQ(top.follower, "f2");
+  ASSERT_EQ(assigner.ramps().size(), 2u);
+  EXPECT_EQ(assigner.ramps()[0].leader, "leader_1");
+  EXPECT_EQ(assigner.ramps()[0].follower, "f1");
+}
+
+TEST(RampGoalAssigner, RampsAboveEachOtherAreTwoRamps) {
+  RampGoalAssigner assigner({"f1", "f2"});
+  EXPECT_EQ(assigner.assign("l", entrance(5, 5, 0.0, 0), kAllPlaced).kind, Kind::kSend);
+  EXPECT_EQ(assigner.assign("l", entrance(5, 5, 3.0, 0), kAllPlaced).kind, Kind::kSend);
+}
+
+TEST(RampGoalAssigner, WaitsForAPlacedFollowerAndSkipsUnplacedOnes) {
+  RampGoalAssigner assigner({"f1", "f2"});
+  std::set<std::string> placed;
+  const auto is_placed = [&placed](const std::string& f) { return placed.count(f) != 0; };
+  EXPECT_EQ(assigner.assign("l", entrance(1, 1, 0, 0), is_placed).kind, Kind::kWait);
+  EXPECT_TRUE(assigner.ramps().empty()) << "a goal waiting for a follower was recorded";
+  placed.insert("f2");
+  const auto decision = assigner.assign("l", entrance(1, 1, 0, 0), is_placed);
+  ASSERT_EQ(decision.kind, Kind::kSend);
+  EXPECT_EQ(decision.follower, "f2");
+  placed.insert("f1");
+  EXPECT_EQ(assigner.assign("l", entrance(20, 1, 0, 0), is_placed).follower, "f1");
+}
+
+TEST(RampGoalAssigner, RejectsABadRadius) {
+  EXPECT_THROW(RampGoalAssigner({"f"}, RampGoalConfig{0.0}), InputError);
+  EXPECT_THROW(RampGoalAssigner({"f"}, RampGoalConfig{-1.0}), InputError);
+}
+
+TEST(RampGoalAssigner, StateRoundTripsAndBadBytesChangeNothing) {
+  RampGoalAssigner assigner({"f1", "f2"});
+  assigner.assign("l", entrance(6, 9.5, 0, 1.57), kAllPlaced);
+  assigner.assign("l", entrance(34, 7.2, 0, 1.57), kAllPlaced);
+  bytes::Writer out;
+  assigner.save(out);
+
+  RampGoalAssigner restored({"f1", "f2"});
+  bytes::Reader in(out.data().data(), out.data().size(), "test state");
+  restored.load(in);
+  ASSERT_EQ(restored.ramps().size(), 2u);
+  EXPECT_EQ(restored.ramps()[1].follower, "f2");
+  EXPECT_TRUE(restored.ramps()[1].T_map_entrance.isApprox(assigner.ramps()[1].T_map_entrance, 0.0));
+  // The same ramp is recognised after the restart, and the next one goes to the right follower.
+  EXPECT_EQ(restored.assign("l2", entrance(6.2, 9.5, 0, 1.57), kAllPlaced).kind, Kind::kSameRamp);
+  EXPECT_EQ(restored.assign("l", entrance(20, 2, 0, 0), kAllPlaced).follower, "f1");
+
+  // Every cut of the bytes is an InputError and leaves the state as it was.
+  for (std::size_t cut = 0; cut < out.data().size(); cut += 7) {
+    RampGoalAssigner target({"f1", "f2"});
+    target.assign("l", entrance(50, 50, 0, 0), kAllPlaced);
+    bytes::Reader short_in(out.data().data(), cut, "cut state");
+    EXPECT_THROW(target.load(short_in), InputError) << "cut at " << cut;
+    ASSERT_EQ(target.ramps().size(), 1u) << "cut at " << cut;
+  }
+  // A ramp sent to a robot that is no longer a follower.
+  RampGoalAssigner other({"f1", "f3"});
+  bytes::Reader again(out.data().data(), out.data().size(), "test state");
+  EXPECT_THROW(other.load(again), InputError);
+  EXPECT_TRUE(other.ramps().empty());
+}
+
+}  // namespace
+}  // namespace mlm::base_station
