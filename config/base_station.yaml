@@ -14,6 +14,8 @@ exit_when_done: false         # shut down after that export (the demo sets true)
 final_data_timeout_s: 15.0    # wall time to wait for the robots' last grids after done [s]
 ramp_goals:                   # the leaders' new ramps, each sent to one follower
   same_ramp_radius_m: 2.0     # entrances this close in the merged map are one ramp [m]
+  max_ramp_length_m: 20.0     # or its two ends, facing each other this far apart at most [m]
+  min_ramp_slope_deg: 3.0     # ... and at least this steep between them [deg]
 checkpoint:                   # resume after a crash (base_station.launch respawns the node)
   # dir: ""                   # set by the launch file (<output_dir>/checkpoint); "": none
   period_s: 10.0              # sim time between checkpoints (at the next merge) [s]

@@ -11,6 +11,10 @@ def main(path):
     print(f"\nworld {report.get('world', '?')}, seed {report.get('seed', '?')}: "
           f"{report.get('sim_time_s', float('nan')):.1f} s simulated in "
           f"{report.get('wall_time_s', float('nan')):.1f} s wall time")
+    cpu = report.get("base_station_cpu")
+    if cpu and "per_robot_per_sim_s" in cpu:
+        print(f"base station: {cpu['cpu_s']:.1f} s CPU for {cpu['robots']} robots, "
+              f"{1000 * cpu['per_robot_per_sim_s']:.1f} ms per robot per second of sim time")
     print(f"{'robot':<12} {'ATE x [m]':>10} {'ATE y [m]':>10} {'ATE z [m]':>10} "
           f"{'ATE xyz [m]':>12} {'poses':>7} {'levels':>8} {'kB sent':>9}")
     for name, robot in sorted(report.get("robots", {}).items()):

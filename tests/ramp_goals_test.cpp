@@ -42,13 +42,44 @@ TEST(RampGoalAssigner, TheSameRampFromASecondLeaderGoesToNobody) {
   const auto second = assigner.assign("leader_2", entrance(6.5, 9.1, 0.05, 1.5), kAllPlaced);
   EXPECT_EQ(second.kind, Kind::kSameRamp);
   EXPECT_EQ(second.ramp, first.ramp);
-  // The entrance at its top (a leader coming down it), 4.5 m up the ramp, is another goal.
-  const auto top = assigner.assign("leader_2", entrance(6, 14, 0.8, -1.57), kAllPlaced);
-  EXPECT_EQ(top.kind, Kind::kSend);
-  EXPECT_EQ(top.follower, "f2");
-  ASSERT_EQ(assigner.ramps().size(), 2u);
+  // Its top, 4.5 m up the ramp and 0.8 m higher, heading down onto it (a leader coming down):
+  // the same ramp again.
+  const auto top = assigner.assign("leader_2", entrance(6.1, 14, 0.8, -1.57), kAllPlaced);
+  EXPECT_EQ(top.kind, Kind::kSameRamp);
+  EXPECT_EQ(top.ramp, first.ramp);
+  ASSERT_EQ(assigner.ramps().size(), 1u);
   EXPECT_EQ(assigner.ramps()[0].leader, "leader_1");
   EXPECT_EQ(assigner.ramps()[0].follower, "f1");
+}
+
+// What four_robots' leader reported: ground_to_b's top (34, 13.74) heading down, then its foot
+// (34, 7.44) heading up, as two ramps of its own.
+TEST(RampGoalAssigner, TheTwoEndsOfOneRampAreOneRamp) {
+  RampGoalAssigner assigner({"f1", "f2"});
+  ASSERT_EQ(assigner.assign("l", entrance(34.0, 13.74, 1.2, -M_PI / 2), kAllPlaced).kind, Kind::kSend);
+  EXPECT_EQ(assigner.assign("l", entrance(33.99, 7.44, 0.0, M_PI / 2), kAllPlaced).kind,
+            Kind::kSameRamp);
+  // And the other order: foot first, then top.
+  RampGoalAssigner other({"f1", "f2"});
+  ASSERT_EQ(other.assign("l", entrance(33.99, 7.44, 0.0, M_PI / 2), kAllPlaced).kind, Kind::kSend);
+  EXPECT_EQ(other.assign("l", entrance(34.0, 13.74, 1.2, -M_PI / 2), kAllPlaced).kind,
+            Kind::kSameRamp);
+}
+
+// four_ramps' ramps that face each other across platform C are different ramps: a_to_c's foot
+// (9.19, 18) on A heading +x and b_to_c's foot (28.54, 18) on B heading -x are 19.3 m apart in
+// line but only 0.4 m apart in height (1.2 deg); a_to_c's top and b_to_c's top face away.
+TEST(RampGoalAssigner, RampsFacingEachOtherAreTwoRamps) {
+  RampGoalAssigner assigner({"f1", "f2", "f3"});
+  EXPECT_EQ(assigner.assign("l", entrance(9.19, 18, 0.8, 0.0), kAllPlaced).kind, Kind::kSend);
+  EXPECT_EQ(assigner.assign("l", entrance(28.54, 18, 1.2, M_PI), kAllPlaced).kind, Kind::kSend);
+  EXPECT_EQ(assigner.assign("l", entrance(16, 18, 2.0, M_PI), kAllPlaced).kind, Kind::kSameRamp)
+      << "a_to_c's top is a_to_c";
+  EXPECT_EQ(assigner.assign("l", entrance(24, 18, 2.0, 0.0), kAllPlaced).kind, Kind::kSameRamp)
+      << "b_to_c's top is b_to_c";
+  // A ramp beside another, 3 m across, heading the other way: another ramp.
+  EXPECT_EQ(assigner.assign("l", entrance(20, 10, 0.0, 0.0), kAllPlaced).kind, Kind::kSend);
+  EXPECT_EQ(assigner.assign("l", entrance(25, 13, 1.0, M_PI), kAllPlaced).kind, Kind::kSend);
 }
 
 TEST(RampGoalAssigner, RampsAboveEachOtherAreTwoRamps) {
@@ -74,6 +105,8 @@ TEST(RampGoalAssigner, WaitsForAPlacedFollowerAndSkipsUnplacedOnes) {
 TEST(RampGoalAssigner, RejectsABadRadius) {
   EXPECT_THROW(RampGoalAssigner({"f"}, RampGoalConfig{0.0}), InputError);
   EXPECT_THROW(RampGoalAssigner({"f"}, RampGoalConfig{-1.0}), InputError);
+  EXPECT_THROW(RampGoalAssigner({"f"}, RampGoalConfig{2.0, 0.0}), InputError);
+  EXPECT_THROW(RampGoalAssigner({"f"}, RampGoalConfig{2.0, 20.0, 90.0}), InputError);
 }
 
 TEST(RampGoalAssigner, StateRoundTripsAndBadBytesChangeNothing) {

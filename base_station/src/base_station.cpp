@@ -311,6 +311,17 @@ std::string BaseStation::reportJson(const RunInfo& info) {
   if (info.seed) json.integer("seed", *info.seed);
   if (info.sim_time_s) json.number("sim_time_s", *info.sim_time_s);
   json.number("wall_time_s", info.wall_time_s);
+  if (info.cpu_time_s >= 0.0) {
+    // What the base station costs per robot it serves, per second of the run.
+    json.beginObject("base_station_cpu");
+    json.number("cpu_s", info.cpu_time_s);
+    json.integer("robots", static_cast<long long>(robots_.size()));
+    if (info.sim_time_s && *info.sim_time_s > 0.0 && !robots_.empty()) {
+      json.number("per_robot_per_sim_s",
+                  info.cpu_time_s / static_cast<double>(robots_.size()) / *info.sim_time_s);
+    }
+    json.endObject();
+  }
 
   json.beginObject("robots");
   for (const auto& [name, robot] : robots_) {

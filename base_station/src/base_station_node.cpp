@@ -36,6 +36,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -216,10 +217,11 @@ class BaseStationNode {
         out.header.frame_id = decision.follower + "/map";
         out.pose = ros_conversions::toPoseMsg(T_followermap_goal);
         goal_pubs_.at(decision.follower).publish(out);
-        ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) sent to %s as (%.2f, %.2f) in %s",
-                 leader.c_str(), goal.pose.position.x, goal.pose.position.y,
-                 decision.follower.c_str(), out.pose.position.x, out.pose.position.y,
-                 out.header.frame_id.c_str());
+        ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) sent to %s as (%.2f, %.2f) in %s, "
+                 "(%.2f, %.2f, %.2f) in map", leader.c_str(), goal.pose.position.x,
+                 goal.pose.position.y, decision.follower.c_str(), out.pose.position.x,
+                 out.pose.position.y, out.header.frame_id.c_str(), T_map_goal.translation().x(),
+                 T_map_goal.translation().y(), T_map_goal.translation().z());
       }
       relayed_goals_.insert({leader, goal.header.stamp.toNSec()});
       it = pending_goals_.erase(it);
@@ -519,7 +521,11 @@ class BaseStationNode {
     if (config_.exit_when_done) ros::shutdown();
   }
 
+  /// Once per sim stamp: tf drops (and every listener warns about) a transform sent again with
+  /// the stamp it has, which the wall timer would do while lockstep waits on a slow frame.
   void publishTransforms() {
+    if (last_tf_stamp_ && *last_tf_stamp_ == last_sim_stamp_) return;
+    last_tf_stamp_ = last_sim_stamp_;
     for (const std::string& robot : station_->robots()) {
       const std::optional<Pose3> T_map_robotmap = station_->robotPose(robot);
       if (!T_map_robotmap) continue;
@@ -547,6 +553,15 @@ class BaseStationNode {
   double wallTimeS() const {
     return wall_time_before_s_ +
            std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+  /// CPU time of this process, plus that of the runs before a restart [s].
+  double cpuTimeS() const { return cpu_time_before_s_ + processCpuS() - cpu_at_start_s_; }
+
+  static double processCpuS() {
+    timespec now{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
   }
 
   void resumeFromCheckpoint() {
@@ -602,6 +617,7 @@ class BaseStationNode {
   void saveNodeState(bytes::Writer& out) const {
     out.header(kNodeStateMagic, kNodeStateFormat);
     out.f64(wallTimeS());
+    out.f64(cpuTimeS());
     writeTime(out, last_sim_stamp_);
     writeOptionalTime(out, last_merge_stamp_);
     writeOptionalTime(out, last_ack_stamp_);
@@ -634,6 +650,7 @@ class BaseStationNode {
     in.expectHeader(kNodeStateMagic, kNodeStateFormat, "base station node state");
     const auto count = [&in](std::size_t item_bytes) { return bytes::readCount(in, item_bytes, "entries"); };
     const double wall_time_s = in.f64();
+    const double cpu_time_s = bytes::readFinite(in, "the CPU time");
     const ros::Time last_sim_stamp = readTime(in);
     const std::optional<ros::Time> last_merge_stamp = readOptionalTime(in);
     const std::optional<ros::Time> last_ack_stamp = readOptionalTime(in);
@@ -670,6 +687,8 @@ class BaseStationNode {
       pending.emplace_back(std::move(leader), goal);
     }
     wall_time_before_s_ = wall_time_s;
+    cpu_time_before_s_ = cpu_time_s;
+    cpu_at_start_s_ = processCpuS();
     start_ = std::chrono::steady_clock::now();
     last_sim_stamp_ = last_sim_stamp;
     last_merge_stamp_ = last_merge_stamp;
@@ -687,7 +706,7 @@ class BaseStationNode {
   }
 
   static constexpr char kNodeStateMagic[4] = {'M', 'L', 'B', 'N'};
-  static constexpr std::uint32_t kNodeStateFormat = 2;  // 2: RampGoalAssigner's ramps
+  static constexpr std::uint32_t kNodeStateFormat = 2;  // 2: the CPU time, RampGoalAssigner's ramps
 
   bool exportRun(const char* reason) {
     RunInfo info;
@@ -696,6 +715,7 @@ class BaseStationNode {
     if (config_.seed >= 0) info.seed = static_cast<std::uint32_t>(config_.seed);
     if (!last_sim_stamp_.isZero()) info.sim_time_s = last_sim_stamp_.toSec();
     info.wall_time_s = wallTimeS();
+    info.cpu_time_s = cpuTimeS();
     try {
       station_->exportRun(config_.output_dir, info);
       exported_ = true;
@@ -743,7 +763,10 @@ class BaseStationNode {
   ros::Publisher run_exported_pub_;
   std::optional<ros::Time> last_ack_stamp_;
   std::optional<ros::Time> last_checkpoint_stamp_;
+  std::optional<ros::Time> last_tf_stamp_;  // of the last publishTransforms()
   double wall_time_before_s_ = 0.0;  // of the runs of this node before a restart
+  double cpu_time_before_s_ = 0.0;   // likewise
+  double cpu_at_start_s_ = processCpuS();
   std::set<std::pair<std::string, std::uint64_t>> relayed_goals_;  // (leader, stamp in ns)
   std::optional<ros::Time> last_merge_stamp_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;

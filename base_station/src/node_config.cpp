@@ -47,8 +47,14 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
   reader.getSection("checkpoint", config.checkpoint, checkpoint::loadCheckpointConfig);
   reader.getSection("ramp_goals", config.ramp_goals, [](ConfigReader& section, RampGoalConfig& goals) {
     section.get("same_ramp_radius_m", goals.same_ramp_radius_m);
+    section.get("max_ramp_length_m", goals.max_ramp_length_m);
+    section.get("min_ramp_slope_deg", goals.min_ramp_slope_deg);
     section.rejectUnknownKeys();
     if (!(goals.same_ramp_radius_m > 0.0)) section.fail("same_ramp_radius_m", "must be positive");
+    if (!(goals.max_ramp_length_m > 0.0)) section.fail("max_ramp_length_m", "must be positive");
+    if (!(goals.min_ramp_slope_deg > 0.0 && goals.min_ramp_slope_deg < 90.0)) {
+      section.fail("min_ramp_slope_deg", "must lie in (0, 90)");
+    }
   });
   reader.rejectUnknownKeys();
   if (config.robots.empty()) reader.fail("robots", "list at least one robot namespace");

@@ -11,10 +11,33 @@ namespace mlm::base_station {
 
 RampGoalAssigner::RampGoalAssigner(std::vector<std::string> followers, RampGoalConfig config)
     : followers_(std::move(followers)), config_(config) {
-  if (!(config_.same_ramp_radius_m > 0.0) || !std::isfinite(config_.same_ramp_radius_m)) {
-    throw InputError("ramp goals: same_ramp_radius_m must be positive and finite, not " +
-                     std::to_string(config_.same_ramp_radius_m));
+  const auto positive = [](const char* key, double value) {
+    if (!(value > 0.0) || !std::isfinite(value)) {
+      throw InputError(std::string("ramp goals: ") + key + " must be positive and finite, not " +
+                       std::to_string(value));
+    }
+  };
+  positive("same_ramp_radius_m", config_.same_ramp_radius_m);
+  positive("max_ramp_length_m", config_.max_ramp_length_m);
+  positive("min_ramp_slope_deg", config_.min_ramp_slope_deg);
+  if (config_.min_ramp_slope_deg >= 90.0) {
+    throw InputError("ramp goals: min_ramp_slope_deg must be below 90, not " +
+                     std::to_string(config_.min_ramp_slope_deg));
   }
+}
+
+bool RampGoalAssigner::sameRamp(const Pose3& a, const Pose3& b) const {
+  const Vector3 offset = b.translation() - a.translation();
+  if (offset.norm() <= config_.same_ramp_radius_m) return true;
+  // The two ends of one ramp: b lies ahead of a along a's heading, both head onto the ramp.
+  const Vector2 heading_a = a.linear().col(0).head<2>().normalized();
+  const Vector2 heading_b = b.linear().col(0).head<2>().normalized();
+  if (heading_a.dot(heading_b) > -std::cos(30.0 * M_PI / 180.0)) return false;
+  const double along_m = offset.head<2>().dot(heading_a);
+  const double across_m = std::abs(heading_a.x() * offset.y() - heading_a.y() * offset.x());
+  if (!(along_m > 0.0) || along_m > config_.max_ramp_length_m) return false;
+  if (across_m > config_.same_ramp_radius_m) return false;
+  return std::abs(offset.z()) >= along_m * std::tan(config_.min_ramp_slope_deg * M_PI / 180.0);
 }
 
 int RampGoalAssigner::goalsSent(const std::string& follower) const {
@@ -26,10 +49,8 @@ RampGoalAssigner::Decision RampGoalAssigner::assign(
     const std::string& leader, const Pose3& T_map_entrance,
     const std::function<bool(const std::string&)>& placed) {
   Decision decision;
-  const double radius_sq = config_.same_ramp_radius_m * config_.same_ramp_radius_m;
   for (std::size_t i = 0; i < ramps_.size(); ++i) {
-    const Vector3 offset = ramps_[i].T_map_entrance.translation() - T_map_entrance.translation();
-    if (offset.squaredNorm() <= radius_sq) {
+    if (sameRamp(ramps_[i].T_map_entrance, T_map_entrance)) {
       decision.kind = Decision::Kind::kSameRamp;
       decision.ramp = i;
       return decision;

@@ -47,6 +47,9 @@ struct RunInfo {
   std::optional<std::uint32_t> seed;  ///< the simulator's seed, when known
   std::optional<double> sim_time_s;   ///< sim time at the end of the run
   double wall_time_s = 0.0;          ///< wall time the base station ran
+  /// CPU time the base station's process used (all its threads, all its restarts) [s]; with
+  /// sim_time_s it goes into the report as base_station_cpu. < 0: not measured, left out.
+  double cpu_time_s = -1.0;
   /// Robots in the paper's leader role (3D LiDAR), for the report's paper_tables; every other
   /// robot is a follower there.
   std::vector<std::string> leaders;

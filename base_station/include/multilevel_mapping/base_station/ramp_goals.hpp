@@ -1,8 +1,9 @@
 // Which follower drives to which ramp. Each leader reports the entrance of every new ramp it
-// confirms; with several leaders, two of them may confirm the same ramp. The assigner takes the
-// entrances in the merged map frame, sends each ramp to exactly one follower (the one sent the
-// fewest so far, among those whose map is placed) and recognises a ramp it has already sent by
-// its entrance, so that no two followers are sent to the same ramp.
+// confirms, heading onto it; with several leaders, two of them may confirm the same ramp, and
+// one leader may report both ends of a ramp it saw from its top and from its foot. The
+// assigner takes the entrances in the merged map frame, sends each ramp to exactly one follower
+// (the one sent the fewest so far, among those whose map is placed) and recognises a ramp it
+// has already sent by either end, so that no two followers are sent to the same ramp.
 #pragma once
 
 #include "multilevel_mapping/common/byte_io.hpp"
@@ -15,11 +16,17 @@
 
 namespace mlm::base_station {
 
+/// When two entrances are one ramp: within same_ramp_radius_m of each other (one end seen
+/// twice), or its two ends: heading onto the ramp from opposite sides (within 30 deg), each
+/// ahead of the other at most max_ramp_length_m along the heading and same_ramp_radius_m
+/// across it, at least min_ramp_slope_deg apart in height over that run.
 struct RampGoalConfig {
   /// Two entrances this close (3D, in the merged map) are one ramp [m]. Ramps narrower apart
   /// than this count as one; the entrance of a ramp seen by two leaders differs by their
   /// placement errors plus the detector's (about 0.3 m).
   double same_ramp_radius_m = 2.0;
+  double max_ramp_length_m = 20.0;  ///< the longest ramp whose two ends are recognised [m]
+  double min_ramp_slope_deg = 3.0;  ///< ends of one ramp differ in height by this slope at least
 };
 
 class RampGoalAssigner {
@@ -51,6 +58,8 @@ class RampGoalAssigner {
                   const std::function<bool(const std::string&)>& placed);
 
   const std::vector<Ramp>& ramps() const { return ramps_; }
+  /// Whether two entrances are one ramp (see RampGoalConfig).
+  bool sameRamp(const Pose3& a, const Pose3& b) const;
   const std::vector<std::string>& followers() const { return followers_; }
   /// Goals sent to `follower` so far (0 for a robot that is not a follower).
   int goalsSent(const std::string& follower) const;
