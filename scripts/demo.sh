@@ -22,13 +22,33 @@ leader=false
 if grep -Eq '^[^#]*kind:[[:space:]]*leader' "${world_file}"; then leader=true; fi
 rm -rf "${output_dir}"
 mkdir -p "${output_dir}"
+# A team (robots other than one follower named follower and one leader named leader, e.g.
+# four_robots, eight_robots): scripts/team_launch.py writes its launch file from the world's
+# robots list.
+launch_file=(multilevel_mapping demo.launch)
+launch_args=(drive:="${drive}" leader:="${leader}")
+team=$(/usr/bin/python3 -c '
+import sys, yaml
+robots = yaml.safe_load(open(sys.argv[1])).get("robots") or []
+names = sorted((r.get("name"), r.get("kind")) for r in robots)
+print("false" if names in ([("follower", "follower")], [("follower", "follower"), ("leader", "leader")]) else "true")
+' "${world_file}")
+if [ "${team}" = true ]; then
+  /usr/bin/python3 "${MLM_ROOT}/scripts/team_launch.py" "${world_file}" "${output_dir}/team.launch"
+  launch_file=("${output_dir}/team.launch")
+  launch_args=()
+fi
 # Each run gets its own ROS master on a free port, so a demo never talks to another one.
 port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])')
 export ROS_MASTER_URI="http://localhost:${port}"
 export ROS_HOME="${output_dir}/ros"
-echo "demo: world ${name}, seed ${seed}, follower drives itself: ${drive}, leader: ${leader}, outputs in ${output_dir}"
-roslaunch -p "${port}" multilevel_mapping demo.launch world_file:="${world_file}" seed:="${seed}" \
-  output_dir:="${output_dir}" drive:="${drive}" leader:="${leader}" > "${output_dir}/roslaunch.log" 2>&1 &
+if [ "${team}" = true ]; then
+  echo "demo: world ${name} (a team: ${output_dir}/team.launch), seed ${seed}, outputs in ${output_dir}"
+else
+  echo "demo: world ${name}, seed ${seed}, follower drives itself: ${drive}, leader: ${leader}, outputs in ${output_dir}"
+fi
+roslaunch -p "${port}" "${launch_file[@]}" world_file:="${world_file}" seed:="${seed}" \
+  output_dir:="${output_dir}" ${launch_args[@]+"${launch_args[@]}"} > "${output_dir}/roslaunch.log" 2>&1 &
 launch_pid=$!
 # Progress lines from the simulator while it runs.
 tail -n +1 -f "${output_dir}/roslaunch.log" --pid "${launch_pid}" | grep --line-buffered -E "\[sim\] |base_station: |WARN|ERROR|FATAL" || true

@@ -72,6 +72,10 @@ add_test(NAME follower_crash_test
 add_test(NAME leader_crash_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_crash_test.sh ${CMAKE_BINARY_DIR})
 
+# A team of four (one leader, three followers) on four_robots through scripts/team_launch.py:
+# every robot's figures, the merged maps, the base station's CPU, one follower per ramp.
+add_test(NAME team_test COMMAND ${PROJECT_SOURCE_DIR}/tests/team_test.sh ${CMAKE_BINARY_DIR})
+
 # The leader's pipeline on mezzanine without ROS: odometry ATE and the 2.5D map's figures.
 add_test(NAME leader_map_offline_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_map_offline_test.sh ${CMAKE_BINARY_DIR})

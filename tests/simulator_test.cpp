@@ -255,7 +255,9 @@ INSTANTIATE_TEST_SUITE_P(Worlds, BuiltInWorldRunTest,
                                            WorldRun{"four_ramps.yaml", 4},
                                            WorldRun{"mezzanine.yaml", 2},
                                            WorldRun{"long_corridor.yaml", 1},
-                                           WorldRun{"kidnap_rooms.yaml", 1}),
+                                           WorldRun{"kidnap_rooms.yaml", 1},
+                                           WorldRun{"four_robots.yaml", 4},
+                                           WorldRun{"eight_robots.yaml", 4}),
                          [](const ::testing::TestParamInfo<WorldRun>& run) {
                            return run.param.file.substr(0, run.param.file.find('.'));
                          });

@@ -596,7 +596,8 @@ TEST_P(BuiltInWorldTest, GapsBetweenWallsAreAtLeastOneMetre) {
 INSTANTIATE_TEST_SUITE_P(Worlds, BuiltInWorldTest,
                          ::testing::Values("two_level_ramp.yaml", "four_ramps.yaml",
                                            "mezzanine.yaml", "long_corridor.yaml",
-                                           "explore_rooms.yaml", "kidnap_rooms.yaml"));
+                                           "explore_rooms.yaml", "kidnap_rooms.yaml",
+                                           "four_robots.yaml", "eight_robots.yaml"));
 
 TEST(WorldTest, EveryBuiltInWorldIsTestedAndHasMaterials) {
   int worlds = 0;
@@ -614,7 +615,7 @@ TEST(WorldTest, EveryBuiltInWorldIsTestedAndHasMaterials) {
   }
   // SimulatorTest drives the waypoint routes to their end; explore_rooms (route: cmd_vel) has
   // none: tests/follower_explore.test drives it.
-  EXPECT_EQ(worlds, 6) << "add the new world to BuiltInWorldTest and SimulatorTest";
+  EXPECT_EQ(worlds, 8) << "add the new world to BuiltInWorldTest and SimulatorTest";
 }
 
 }  // namespace
