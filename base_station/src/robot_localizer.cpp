@@ -121,7 +121,18 @@ RobotLocalizerUpdate RobotLocalizer::update(double stamp_s, const Pose2& T_odom_
     T_map_odom_.reset();
   } else if (can_match && mapped_here && (last_injection_ > 0.0 || !tracks_.empty())) {
     // The scans fit worse than usual, or hypotheses are being verified: the robot may be lost.
-    if (!hypotheses_stamp_s_ || std::abs(stamp_s - *hypotheses_stamp_s_) >= config_.relocalize_period_s) {
+    // Not while a kept hypothesis is where the filter is: a search of the whole map (about
+    // 1 s on a 56 m x 24 m building) would find that place again. Should the robot be carried
+    // off, that hypothesis stops fitting, is dropped, and the searches start again.
+    const auto estimate = mcl_.estimate();
+    const auto agrees = [&](const Track& track) {
+      return estimate && track.hypothesis.level == estimate->level &&
+             (track.now(T_odom_base).translation() - estimate->T_map_base.translation()).norm() <
+                 config_.merge_distance_m;
+    };
+    const bool filter_confirmed = std::any_of(tracks_.begin(), tracks_.end(), agrees);
+    if (!filter_confirmed && (!hypotheses_stamp_s_ ||
+                              std::abs(stamp_s - *hypotheses_stamp_s_) >= config_.relocalize_period_s)) {
       searchHypotheses();
     }
     if (const auto verified = scoreTracks(T_odom_base, observation)) {
