@@ -33,6 +33,9 @@ PACKAGES=(
   # sanitizer and libFuzzer runtimes, llvm-symbolizer for readable stack traces
   clang libclang-rt-14-dev llvm
   python3-yaml python3-numpy
+  # multi_machine.launch and its test: roslaunch starts remote parts over ssh (paramiko); the
+  # test runs an sshd on each host it makes in a network namespace (iproute2: ip netns)
+  openssh-client openssh-server python3-paramiko iproute2
 )
 
 if [ "${1:-}" = "--rviz" ]; then

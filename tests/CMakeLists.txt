@@ -72,6 +72,13 @@ add_test(NAME follower_crash_test
 add_test(NAME leader_crash_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/leader_crash_test.sh ${CMAKE_BINARY_DIR})
 
+# The demo across three hosts (network namespaces, sshd, launch/multi_machine.launch): the
+# follower host's link cut for 30 s mid-run; the same maps and poses as on one machine.
+# Needs root, ip netns, openssh-server; skipped (77) without them.
+add_test(NAME multi_machine_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/multi_machine_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(multi_machine_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
 # A team of four (one leader, three followers) on four_robots through scripts/team_launch.py:
 # every robot's figures, the merged maps, the base station's CPU, one follower per ramp.
 add_test(NAME team_test COMMAND ${PROJECT_SOURCE_DIR}/tests/team_test.sh ${CMAKE_BINARY_DIR})
