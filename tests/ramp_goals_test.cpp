@@ -66,6 +66,45 @@ TEST(RampGoalAssigner, TheTwoEndsOfOneRampAreOneRamp) {
             Kind::kSameRamp);
 }
 
+// A ramp seen obliquely is fused with its heading off: its foot 40 deg off the top's
+// opposite, 1.4 m beside the centre line (eight_robots' leader_2 at ground_to_b).
+TEST(RampGoalAssigner, AnObliquelySeenEndIsStillTheSameRamp) {
+  RampGoalAssigner assigner({"f1", "f2"});
+  ASSERT_EQ(assigner.assign("l1", entrance(34.0, 13.73, 1.2, -M_PI / 2), kAllPlaced).kind, Kind::kSend);
+  EXPECT_EQ(assigner.assign("l2", entrance(35.37, 8.98, 0.0, M_PI / 2 - 0.7), kAllPlaced).kind,
+            Kind::kSameRamp);
+  // At right angles it is another ramp: one that starts beside this one.
+  EXPECT_EQ(assigner.assign("l2", entrance(35.5, 9.0, 0.0, 0.0), kAllPlaced).kind, Kind::kSend);
+}
+
+// eight_robots' leader_2 fused ground_to_b from its side: 2.6 m wide, heading west (yaw 2.94),
+// 0.6 m east of it. Only the ramp's rectangle in the layout tells it is ground_to_b.
+TEST(RampGoalAssigner, AnEntranceAtAKnownRampIsThatRamp) {
+  RampGoalAssigner assigner({"f1", "f2"});
+  ASSERT_EQ(assigner.assign("l1", entrance(34.01, 13.73, 1.2, -1.58), kAllPlaced).kind, Kind::kSend);
+  const Pose3 side_view = entrance(35.37, 8.98, 0.0, 2.94);
+  const Pose3 other_ramp = entrance(9.15, 18.23, 0.8, -0.08);  // a_to_c's foot
+  {
+    RampGoalAssigner blind = assigner;
+    EXPECT_EQ(blind.assign("l2", side_view, kAllPlaced).kind, Kind::kSend)
+        << "without the layout, the side view is another ramp";
+  }
+  base_station::Ramp ground_to_b;
+  ground_to_b.from_level = 0;
+  ground_to_b.to_level = 2;
+  ground_to_b.start = Vector2(34.0, 7.19);
+  ground_to_b.end = Vector2(34.0, 14.0);
+  ground_to_b.width_m = 1.6;
+  base_station::Ramp a_to_c = ground_to_b;
+  a_to_c.start = Vector2(9.19, 18.0);
+  a_to_c.end = Vector2(16.0, 18.0);
+  assigner.setKnownRamps({a_to_c, ground_to_b});
+  EXPECT_EQ(assigner.assign("l2", side_view, kAllPlaced).kind, Kind::kSameRamp);
+  EXPECT_EQ(assigner.assign("l2", other_ramp, kAllPlaced).kind, Kind::kSend);
+  // 1.5 m beside ground_to_b (more than half the 2 m radius) is not at it.
+  EXPECT_EQ(assigner.assign("l2", entrance(36.3, 10.0, 0.0, 0.0), kAllPlaced).kind, Kind::kSend);
+}
+
 // four_ramps' ramps that face each other across platform C are different ramps: a_to_c's foot
 // (9.19, 18) on A heading +x and b_to_c's foot (28.54, 18) on B heading -x are 19.3 m apart in
 // line but only 0.4 m apart in height (1.2 deg); a_to_c's top and b_to_c's top face away.

@@ -127,6 +127,7 @@ class BaseStationNode {
     const std::string& ramps_robot = config_.localization.ramps_robot;
     if (!config_.localization.level_layout_file.empty()) {
       layout = loadLevelLayout(config_.localization.level_layout_file);  // InputError: fatal
+      ramp_goals_->setKnownRamps(layout.ramps);
     } else if (!ramps_robot.empty()) {
       ramps_sub_ = subscribe<multilevel_mapping::SurfaceRamps>(
           "/" + ramps_robot + "/" + topics::kSurfaceRamps, 2,
@@ -173,6 +174,8 @@ class BaseStationNode {
     ramp_goals_.emplace(std::move(followers), config_.ramp_goals);
   }
 
+  static double headingOf(const Pose3& pose) { return std::atan2(pose.linear()(1, 0), pose.linear()(0, 0)); }
+
   /// Moves each waiting goal from its leader's map into the map of the follower that
   /// RampGoalAssigner picks (the one sent the fewest so far, the first in `robots` on a tie),
   /// once both maps are placed. An entrance of a ramp already sent (by this leader or another)
@@ -205,10 +208,11 @@ class BaseStationNode {
       }
       const RampGoalAssigner::Ramp& ramp = ramp_goals_->ramps()[decision.ramp];
       if (decision.kind == Kind::kSameRamp) {
-        ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) in map is %s's (%.2f, %.2f), "
-                 "already sent to %s: not sent again", leader.c_str(),
-                 T_map_goal.translation().x(), T_map_goal.translation().y(), ramp.leader.c_str(),
-                 ramp.T_map_entrance.translation().x(), ramp.T_map_entrance.translation().y(),
+        ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f, yaw %.2f) in map is %s's "
+                 "(%.2f, %.2f, yaw %.2f), already sent to %s: not sent again", leader.c_str(),
+                 T_map_goal.translation().x(), T_map_goal.translation().y(), headingOf(T_map_goal),
+                 ramp.leader.c_str(), ramp.T_map_entrance.translation().x(),
+                 ramp.T_map_entrance.translation().y(), headingOf(ramp.T_map_entrance),
                  ramp.follower.c_str());
       } else {
         const Pose3 T_followermap_goal = station_->robotPose(decision.follower)->inverse() * T_map_goal;
@@ -218,10 +222,10 @@ class BaseStationNode {
         out.pose = ros_conversions::toPoseMsg(T_followermap_goal);
         goal_pubs_.at(decision.follower).publish(out);
         ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f) sent to %s as (%.2f, %.2f) in %s, "
-                 "(%.2f, %.2f, %.2f) in map", leader.c_str(), goal.pose.position.x,
+                 "(%.2f, %.2f, %.2f) in map, yaw %.2f", leader.c_str(), goal.pose.position.x,
                  goal.pose.position.y, decision.follower.c_str(), out.pose.position.x,
                  out.pose.position.y, out.header.frame_id.c_str(), T_map_goal.translation().x(),
-                 T_map_goal.translation().y(), T_map_goal.translation().z());
+                 T_map_goal.translation().y(), T_map_goal.translation().z(), headingOf(T_map_goal));
       }
       relayed_goals_.insert({leader, goal.header.stamp.toNSec()});
       it = pending_goals_.erase(it);
@@ -460,6 +464,7 @@ class BaseStationNode {
                robot.c_str(), layout.levels.size());
     }
     for (auto& [name, localizer] : localizers_) localizer->setLayout(layout);
+    ramp_goals_->setKnownRamps(layout.ramps);
   }
 
   void publishMergeStatus() {

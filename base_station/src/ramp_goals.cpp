@@ -8,6 +8,11 @@
 #include <utility>
 
 namespace mlm::base_station {
+namespace {
+// Two ends of one ramp head onto it from opposite sides within this. A ramp seen obliquely
+// (eight_robots' leader_2 beside ground_to_b) is fused with its heading tens of degrees off.
+constexpr double kOppositeHeadingsRad = 45.0 * M_PI / 180.0;
+}  // namespace
 
 RampGoalAssigner::RampGoalAssigner(std::vector<std::string> followers, RampGoalConfig config)
     : followers_(std::move(followers)), config_(config) {
@@ -26,13 +31,32 @@ RampGoalAssigner::RampGoalAssigner(std::vector<std::string> followers, RampGoalC
   }
 }
 
+std::optional<std::size_t> RampGoalAssigner::knownRampAt(const Pose3& T_map_entrance) const {
+  const Vector2 at = T_map_entrance.translation().head<2>();
+  std::optional<std::size_t> nearest;
+  double nearest_m = 0.5 * config_.same_ramp_radius_m;
+  for (std::size_t i = 0; i < known_ramps_.size(); ++i) {
+    const base_station::Ramp& ramp = known_ramps_[i];
+    const RampCoordinates c = rampCoordinates(ramp, at);
+    const double beyond_m = std::max({0.0, -c.along_m, c.along_m - ramp.length_m()});
+    const double beside_m = std::max(0.0, std::abs(c.across_m) - 0.5 * ramp.width_m);
+    const double distance_m = std::hypot(beyond_m, beside_m);
+    if (distance_m <= nearest_m) {
+      nearest = i;
+      nearest_m = distance_m;
+    }
+  }
+  return nearest;
+}
+
 bool RampGoalAssigner::sameRamp(const Pose3& a, const Pose3& b) const {
+  if (const auto known_a = knownRampAt(a); known_a && known_a == knownRampAt(b)) return true;
   const Vector3 offset = b.translation() - a.translation();
   if (offset.norm() <= config_.same_ramp_radius_m) return true;
   // The two ends of one ramp: b lies ahead of a along a's heading, both head onto the ramp.
   const Vector2 heading_a = a.linear().col(0).head<2>().normalized();
   const Vector2 heading_b = b.linear().col(0).head<2>().normalized();
-  if (heading_a.dot(heading_b) > -std::cos(30.0 * M_PI / 180.0)) return false;
+  if (heading_a.dot(heading_b) > -std::cos(kOppositeHeadingsRad)) return false;
   const double along_m = offset.head<2>().dot(heading_a);
   const double across_m = std::abs(heading_a.x() * offset.y() - heading_a.y() * offset.x());
   if (!(along_m > 0.0) || along_m > config_.max_ramp_length_m) return false;

@@ -6,6 +6,7 @@
 // has already sent by either end, so that no two followers are sent to the same ramp.
 #pragma once
 
+#include "multilevel_mapping/base_station/level_layout.hpp"
 #include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
@@ -16,8 +17,9 @@
 
 namespace mlm::base_station {
 
-/// When two entrances are one ramp: within same_ramp_radius_m of each other (one end seen
-/// twice), or its two ends: heading onto the ramp from opposite sides (within 30 deg), each
+/// When two entrances are one ramp: both nearest to one ramp of the known layout (within
+/// same_ramp_radius_m / 2 of its rectangle, see setKnownRamps), within same_ramp_radius_m of
+/// each other (one end seen twice), or its two ends: heading onto the ramp from opposite sides (within 45 deg), each
 /// ahead of the other at most max_ramp_length_m along the heading and same_ramp_radius_m
 /// across it, at least min_ramp_slope_deg apart in height over that run.
 struct RampGoalConfig {
@@ -57,6 +59,11 @@ class RampGoalAssigner {
   Decision assign(const std::string& leader, const Pose3& T_map_entrance,
                   const std::function<bool(const std::string&)>& placed);
 
+  /// The ramps of the level layout in `map` (a leader's 2.5D map's, or a world file's), replacing
+  /// those given before: an entrance seen so badly that neither its place nor its heading tells
+  /// (a ramp fused from the side) is still recognised by the rectangle it lies at.
+  void setKnownRamps(std::vector<base_station::Ramp> ramps) { known_ramps_ = std::move(ramps); }
+
   const std::vector<Ramp>& ramps() const { return ramps_; }
   /// Whether two entrances are one ramp (see RampGoalConfig).
   bool sameRamp(const Pose3& a, const Pose3& b) const;
@@ -73,6 +80,9 @@ class RampGoalAssigner {
   std::vector<std::string> followers_;
   RampGoalConfig config_;
   std::vector<Ramp> ramps_;
+  std::vector<base_station::Ramp> known_ramps_;
+  /// The known ramp nearest the entrance, within same_ramp_radius_m / 2 of its rectangle.
+  std::optional<std::size_t> knownRampAt(const Pose3& T_map_entrance) const;
 };
 
 }  // namespace mlm::base_station
