@@ -174,8 +174,6 @@ class BaseStationNode {
     ramp_goals_.emplace(std::move(followers), config_.ramp_goals);
   }
 
-  static double headingOf(const Pose3& pose) { return std::atan2(pose.linear()(1, 0), pose.linear()(0, 0)); }
-
   /// Moves each waiting goal from its leader's map into the map of the follower that
   /// RampGoalAssigner picks (the one sent the fewest so far, the first in `robots` on a tie),
   /// once both maps are placed. An entrance of a ramp already sent (by this leader or another)
@@ -208,11 +206,12 @@ class BaseStationNode {
       }
       const RampGoalAssigner::Ramp& ramp = ramp_goals_->ramps()[decision.ramp];
       if (decision.kind == Kind::kSameRamp) {
+        const Pose2 at = toPose2(T_map_goal);
+        const Pose2 first = toPose2(ramp.T_map_entrance);
         ROS_INFO("base_station: %s's ramp entrance (%.2f, %.2f, yaw %.2f) in map is %s's "
                  "(%.2f, %.2f, yaw %.2f), already sent to %s: not sent again", leader.c_str(),
-                 T_map_goal.translation().x(), T_map_goal.translation().y(), headingOf(T_map_goal),
-                 ramp.leader.c_str(), ramp.T_map_entrance.translation().x(),
-                 ramp.T_map_entrance.translation().y(), headingOf(ramp.T_map_entrance),
+                 at.translation().x(), at.translation().y(), yawOf(at), ramp.leader.c_str(),
+                 first.translation().x(), first.translation().y(), yawOf(first),
                  ramp.follower.c_str());
       } else {
         const Pose3 T_followermap_goal = station_->robotPose(decision.follower)->inverse() * T_map_goal;
@@ -225,7 +224,8 @@ class BaseStationNode {
                  "(%.2f, %.2f, %.2f) in map, yaw %.2f", leader.c_str(), goal.pose.position.x,
                  goal.pose.position.y, decision.follower.c_str(), out.pose.position.x,
                  out.pose.position.y, out.header.frame_id.c_str(), T_map_goal.translation().x(),
-                 T_map_goal.translation().y(), T_map_goal.translation().z(), headingOf(T_map_goal));
+                 T_map_goal.translation().y(), T_map_goal.translation().z(),
+                 yawOf(toPose2(T_map_goal)));
       }
       relayed_goals_.insert({leader, goal.header.stamp.toNSec()});
       it = pending_goals_.erase(it);
