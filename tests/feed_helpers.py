@@ -1,7 +1,9 @@
 """What the rostest checkers that feed a node by hand share (imported from their folder)."""
+import math
 import time
 
 import rospy
+from geometry_msgs.msg import Quaternion
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu
 
@@ -14,6 +16,23 @@ def wait_for(test, condition, what, timeout_s=20.0, poll_s=0.02):
             return
         time.sleep(poll_s)
     test.fail("timed out waiting for " + what)
+
+
+def yaw_quaternion(yaw):
+    return Quaternion(0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+
+
+def to_map(start, x, y):
+    """A point of a robot's map frame in `map`, the map placed at `start` = (x, y, yaw)."""
+    ox, oy, yaw = start
+    return (ox + math.cos(yaw) * x - math.sin(yaw) * y, oy + math.sin(yaw) * x + math.cos(yaw) * y)
+
+
+def from_map(start, x, y):
+    """A point of `map` in a robot's map frame placed at `start` = (x, y, yaw)."""
+    ox, oy, yaw = start
+    dx, dy = x - ox, y - oy
+    return (math.cos(yaw) * dx + math.sin(yaw) * dy, -math.sin(yaw) * dx + math.cos(yaw) * dy)
 
 
 def publish_straight_drive(odom_pub, imu_pub, robot, start_s, samples, dt_s=0.01, speed_mps=0.2,

@@ -12,29 +12,14 @@ import unittest
 
 import rospy
 import rostest
-from feed_helpers import wait_for
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Quaternion
+from feed_helpers import from_map, to_map, wait_for, yaw_quaternion
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 
 LEADERS = ("leader_1", "leader_2")
 FOLLOWERS = ("f1", "f2", "f3")
 # Each robot's map origin in `map`: x, y, yaw.
 STARTS = {"leader_1": (2.0, 3.0, 0.0), "leader_2": (10.0, 0.0, math.pi / 2),
           "f1": (5.0, 1.0, math.pi / 2), "f2": (0.0, 0.0, 0.0), "f3": (-4.0, 2.0, math.pi)}
-
-
-def yaw_quaternion(yaw):
-    return Quaternion(0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
-
-
-def to_map(robot, x, y):
-    ox, oy, yaw = STARTS[robot]
-    return (ox + math.cos(yaw) * x - math.sin(yaw) * y, oy + math.sin(yaw) * x + math.cos(yaw) * y)
-
-
-def from_map(robot, x, y):
-    ox, oy, yaw = STARTS[robot]
-    dx, dy = x - ox, y - oy
-    return (math.cos(yaw) * dx + math.sin(yaw) * dy, -math.sin(yaw) * dx + math.cos(yaw) * dy)
 
 
 class RampGoalTeam(unittest.TestCase):
@@ -51,7 +36,7 @@ class RampGoalTeam(unittest.TestCase):
         wait_for(self, condition, what, timeout_s, poll_s=0.05)
 
     def report(self, leader, ramp_in_map, stamp_s):
-        x, y = from_map(leader, *ramp_in_map)
+        x, y = from_map(STARTS[leader], *ramp_in_map)
         msg = PoseStamped()
         msg.header.frame_id = leader + "/map"
         msg.header.stamp = rospy.Time.from_sec(stamp_s)
@@ -65,7 +50,7 @@ class RampGoalTeam(unittest.TestCase):
         for follower, goals in self.goals.items():
             for goal in goals:
                 self.assertEqual(goal.header.frame_id, follower + "/map")
-                out.append((follower, to_map(follower, goal.pose.position.x, goal.pose.position.y)))
+                out.append((follower, to_map(STARTS[follower], goal.pose.position.x, goal.pose.position.y)))
         return out
 
     def test_each_ramp_goes_to_one_follower(self):
