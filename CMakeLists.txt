@@ -26,7 +26,7 @@ find_package(benchmark REQUIRED)
 
 add_message_files(DIRECTORY msg FILES EdgeFeatures.msg ImageBox.msg ImageBoxArray.msg LevelGrid.msg
                   LineFeature.msg LinkAck.msg LinkPacket.msg LinkUplink.msg MergeStatus.msg RampDetection.msg RampDetections.msg
-                  SimStatus.msg SurfaceRamp.msg SurfaceRamps.msg Timing.msg)
+                  SimStatus.msg SurfaceRamp.msg SurfaceRamps.msg TeamMember.msg Timing.msg)
 generate_messages(DEPENDENCIES std_msgs nav_msgs geometry_msgs)
 
 catkin_package(

@@ -1,6 +1,6 @@
 # base_station_node: private parameters (loaded into ~). Unknown keys are an error.
-robots: [follower]            # robot namespaces to listen to
-leaders: []                   # those in the paper's leader role (report.json's paper_tables)
+robots: [follower]            # robot namespaces to listen to from the start ([]: discovery only)
+leaders: []                   # those in the paper's leader role (ramp goals, paper_tables)
 linked_robots: []             # those whose grids and poses come over the store-and-forward link
 link_via_relay: true          # link topics ~link/<robot>/{uplink,ack} (sim_node's relay); false:
                               # /<robot>/link/{uplink,downlink}, straight from the robot
@@ -12,6 +12,10 @@ merge_period_s: 2.0           # wall time between merged-map publications [s]
 finish_on_sim_done: true      # export the run when /sim/status reports done
 exit_when_done: false         # shut down after that export (the demo sets true)
 final_data_timeout_s: 15.0    # wall time to wait for the robots' last grids after done [s]
+discovery:                    # robots that announce themselves on /team/members join the team
+  enabled: true
+  localize: true              # localize each discovered robot (false: only localization/robots)
+  wait_for_robots: 0          # lockstep: acknowledge the first frame once this many are known
 ramp_goals:                   # the leaders' new ramps, each sent to one follower
   same_ramp_radius_m: 2.0     # entrances this close in the merged map are one ramp [m]
   max_ramp_length_m: 20.0     # or its two ends, facing each other this far apart at most [m]

@@ -19,6 +19,10 @@
   <arg name="checkpoints" default="true"/>
   <arg name="checkpoint_dir" default="$(arg output_dir)/checkpoint"/>
   <arg name="config" default="$(find multilevel_mapping)/config/base_station.yaml"/>
+  <!-- robots that announce themselves on /team/members join too (their nodes do); with
+       lockstep, the first frame waits until wait_for_robots robots are known -->
+  <arg name="discovery" default="true"/>
+  <arg name="wait_for_robots" default="0"/>
   <arg name="level_layout_file" default=""/>
   <arg name="ramps_robot" default=""/>
   <node pkg="multilevel_mapping" type="base_station_node" name="base_station" output="screen"
@@ -31,6 +35,8 @@
     <!-- with respawn, end_when_exported ends the launch: the base station stays up -->
     <param name="exit_when_done" value="$(eval arg('exit_when_done') and not arg('respawn'))"/>
     <param name="checkpoint/dir" value="$(eval arg('checkpoint_dir') if arg('checkpoints') else '')"/>
+    <param name="discovery/enabled" value="$(arg discovery)"/>
+    <param name="discovery/wait_for_robots" value="$(arg wait_for_robots)"/>
     <param name="localization/level_layout_file" value="$(arg level_layout_file)"/>
     <param name="localization/ramps_robot" value="$(arg ramps_robot)"/>
     <rosparam param="localization/robots" subst_value="true">$(arg localized_robots)</rosparam>

@@ -39,6 +39,7 @@ add_rostest(leader_bad_input.test DEPENDENCIES leader_node)
 add_rostest(leader_bad_model.test DEPENDENCIES leader_node)
 add_rostest(ramp_goal_relay.test DEPENDENCIES base_station_node)
 add_rostest(ramp_goal_team.test DEPENDENCIES base_station_node)
+add_rostest(team_discovery.test DEPENDENCIES base_station_node)
 # follower_node holds scans that come before its lidar mount is known.
 add_rostest(follower_late_mount.test DEPENDENCIES follower_node)
 # The simulator holds its first frame for a late recorder (wait_for_nodes).

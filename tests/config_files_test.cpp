@@ -14,6 +14,13 @@ namespace {
 
 const std::string kSource = MLM_SOURCE_DIR;
 
+base_station::BaseStationNodeConfig loadBaseStationParams(const std::string& yaml) {
+  ConfigReader reader = ConfigReader::fromString(yaml, "base_station params");
+  base_station::BaseStationNodeConfig config;
+  base_station::loadBaseStationNodeConfig(reader, config);
+  return config;
+}
+
 TEST(ConfigFiles, FollowerYamlLoads) {
   ConfigReader reader = ConfigReader::fromFile(kSource + "/config/follower.yaml");
   follower::FollowerNodeConfig config;
@@ -64,18 +71,16 @@ TEST(ConfigFiles, AMisspelledParameterIsNamed) {
 }
 
 TEST(ConfigFiles, TheLevelSourceIsOneRobotInRobotsOrAFile) {
-  auto load = [](const std::string& yaml) {
-    ConfigReader reader = ConfigReader::fromString(yaml, "base_station params");
-    base_station::BaseStationNodeConfig config;
-    base_station::loadBaseStationNodeConfig(reader, config);
-    return config;
-  };
+  const auto load = loadBaseStationParams;
   EXPECT_EQ(load("robots: [follower, leader]\nlocalization: {ramps_robot: leader}\n")
                 .localization.ramps_robot, "leader");
   EXPECT_EQ(test::inputErrorOf([&] {
-              load("robots: [follower]\nlocalization: {ramps_robot: leader}\n");
+              load("robots: [follower]\ndiscovery: {enabled: false}\nlocalization: {ramps_robot: leader}\n");
             }),
-            "base_station params: localization: ramps_robot: leader is not in robots");
+            "base_station params: localization: ramps_robot: leader is not in robots (and discovery is off)");
+  // With discovery the robot may announce itself later.
+  EXPECT_EQ(load("robots: [follower]\nlocalization: {ramps_robot: leader}\n").localization.ramps_robot,
+            "leader");
   EXPECT_NE(test::inputErrorOf([&] {
               load("robots: [follower, leader]\n"
                    "localization: {ramps_robot: leader, level_layout_file: w.yaml}\n");
@@ -87,13 +92,28 @@ TEST(ConfigFiles, TheLevelSourceIsOneRobotInRobotsOrAFile) {
             "leader params: ramps_period_s: must be positive");
 }
 
+TEST(ConfigFiles, WithoutDiscoveryTheRobotsAreListed) {
+  const auto load = loadBaseStationParams;
+  const base_station::BaseStationNodeConfig discovered =
+      load("robots: []\nlocalization: {robots: []}\ndiscovery: {wait_for_robots: 4, localize: false}\n");
+  EXPECT_TRUE(discovered.robots.empty());
+  EXPECT_TRUE(discovered.discovery.enabled);
+  EXPECT_FALSE(discovered.discovery.localize);
+  EXPECT_EQ(discovered.discovery.wait_for_robots, 4);
+  EXPECT_EQ(test::inputErrorOf([&] { load("robots: []\ndiscovery: {enabled: false}\n"); }),
+            "base_station params: robots: list at least one robot namespace, or set discovery/enabled");
+  EXPECT_EQ(test::inputErrorOf([&] {
+              load("robots: [f1]\ndiscovery: {enabled: false}\nlocalization: {robots: [f2]}\n");
+            }),
+            "base_station params: localization: robots: f2 is not in robots (and discovery is off)");
+  EXPECT_EQ(test::inputErrorOf([&] { load("robots: [/f1]\n"); }),
+            "base_station params: robots: '/f1' is not a namespace without its leading slash");
+  EXPECT_EQ(test::inputErrorOf([&] { load("discovery: {wait_for_robots: -1}\n"); }),
+            "base_station params: discovery: wait_for_robots: must not be negative");
+}
+
 TEST(ConfigFiles, TheCheckpointSectionIsReadAndABadValueNamed) {
-  auto load = [](const std::string& yaml) {
-    ConfigReader reader = ConfigReader::fromString(yaml, "base_station params");
-    base_station::BaseStationNodeConfig config;
-    base_station::loadBaseStationNodeConfig(reader, config);
-    return config.checkpoint;
-  };
+  const auto load = [](const std::string& yaml) { return loadBaseStationParams(yaml).checkpoint; };
   const checkpoint::CheckpointConfig checkpoint =
       load("checkpoint: {dir: /tmp/c, period_s: 5, resume: false, max_age_s: 30}\n");
   EXPECT_EQ(checkpoint.dir, "/tmp/c");

@@ -34,6 +34,20 @@ TEST(RampGoalAssigner, SendsEachRampToTheFollowerSentTheFewest) {
   EXPECT_EQ(assigner.goalsSent("leader"), 0);
 }
 
+TEST(RampGoalAssigner, DiscoveredFollowersComeAfterTheGivenOnesInNameOrder) {
+  RampGoalAssigner assigner({"f9"});
+  assigner.addFollower("f3");
+  assigner.addFollower("f1");
+  assigner.addFollower("f3");
+  assigner.addFollower("f9");
+  EXPECT_EQ(assigner.followers(), (std::vector<std::string>{"f9", "f1", "f3"}));
+  // A follower that joins late has been sent nothing: the next ramp is its.
+  ASSERT_EQ(assigner.assign("leader", entrance(6, 9.5, 0, 1.57), kAllPlaced).follower, "f9");
+  ASSERT_EQ(assigner.assign("leader", entrance(34, 7.2, 0, 1.57), kAllPlaced).follower, "f1");
+  assigner.addFollower("f0");
+  EXPECT_EQ(assigner.assign("leader", entrance(9.2, 18, 0.8, 0), kAllPlaced).follower, "f0");
+}
+
 TEST(RampGoalAssigner, TheSameRampFromASecondLeaderGoesToNobody) {
   RampGoalAssigner assigner({"f1", "f2"});
   const auto first = assigner.assign("leader_1", entrance(6, 9.5, 0, 1.57), kAllPlaced);

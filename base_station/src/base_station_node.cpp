@@ -4,7 +4,8 @@
 // RobotLocalizationRos each; where robots change level from localization/ramps_robot's 2.5D map
 // or a world file), relays each leader's new ramp entrances (/<leader>/ramp_goal) into a
 // follower's map frame as that follower's /<follower>/ramp_goal, and exports the run when the
-// simulator is done, on the ~export service, or at shutdown.
+// simulator is done, on the ~export service, or at shutdown. The robots are those listed in
+// `robots` and, with discovery, those that announce themselves on /team/members.
 #include "robot_localization_ros.hpp"
 
 #include "multilevel_mapping/base_station/node_config.hpp"
@@ -16,17 +17,20 @@
 #include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/message_bytes.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
+#include "multilevel_mapping/ros/team_member.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
 #include <multilevel_mapping/MergeStatus.h>
 #include <multilevel_mapping/SimStatus.h>
 #include <multilevel_mapping/SurfaceRamps.h>
+#include <multilevel_mapping/TeamMember.h>
 #include <multilevel_mapping/Timing.h>
 
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
+#include <ros/names.h>
 #include <ros/ros.h>
 #include <std_msgs/Header.h>
 #include <std_msgs/String.h>
@@ -74,9 +78,19 @@ class BaseStationNode {
       : nh_(nh), private_nh_(private_nh), start_(std::chrono::steady_clock::now()) {
     loadConfig(private_nh);
     station_.emplace(config_.core);
-    for (const std::string& robot : config_.robots) subscribeRobot(robot);
-    relayRampGoalsOfLeaders();
+    std::vector<std::string> followers;  // in the order listed: who wins a tie
+    for (const std::string& robot : config_.robots) {
+      if (!listed(config_.leaders, robot)) followers.push_back(robot);
+    }
+    ramp_goals_.emplace(std::move(followers), config_.ramp_goals);
     if (config_.localization.enabled) setUpLocalization();
+    for (const std::string& robot : config_.robots) {
+      addRobot(robot, listed(config_.leaders, robot), listed(config_.linked_robots, robot), false);
+    }
+    // Listed or not, every robot's announcement is checked (a listed one against its list).
+    team_sub_ = subscribe<multilevel_mapping::TeamMember>(
+        team::kMembersTopic, 100,
+        [this](const multilevel_mapping::TeamMember::ConstPtr& msg) { onTeamMember(*msg); });
     status_sub_ = subscribe<multilevel_mapping::SimStatus>(
         topics::kSimStatus, 1,
         [this](const multilevel_mapping::SimStatus::ConstPtr& msg) { onSimStatus(msg); });
@@ -122,56 +136,120 @@ class BaseStationNode {
     checkpoint_.configure("base_station", config_.checkpoint);
   }
 
+  static bool listed(const std::vector<std::string>& list, const std::string& robot) {
+    return std::find(list.begin(), list.end(), robot) != list.end();
+  }
+
+  /// Where robots change level: a world file's layout, or ramps_robot's ramps as they come (with
+  /// discovery and neither set: those of the first leader to join). The localizers come with
+  /// their robots (addRobot).
   void setUpLocalization() {
-    LevelLayout layout;
     const std::string& ramps_robot = config_.localization.ramps_robot;
     if (!config_.localization.level_layout_file.empty()) {
-      layout = loadLevelLayout(config_.localization.level_layout_file);  // InputError: fatal
-      ramp_goals_->setKnownRamps(layout.ramps);
+      layout_ = loadLevelLayout(config_.localization.level_layout_file);  // InputError: fatal
+      ramp_goals_->setKnownRamps(layout_.ramps);
     } else if (!ramps_robot.empty()) {
-      ramps_sub_ = subscribe<multilevel_mapping::SurfaceRamps>(
-          "/" + ramps_robot + "/" + topics::kSurfaceRamps, 2,
-          [this, ramps_robot](const multilevel_mapping::SurfaceRamps::ConstPtr& msg) {
-            station_->addBytesReceived(ramps_robot, ros::serialization::serializationLength(*msg));
-            pending_ramps_ = msg;
-            updateLayout();  // at once: a robot may be on the new ramp now
-          });
-      ROS_INFO("base_station: robots change level in the localization only on the ramps of %s's "
-               "2.5D map (/%s/%s)", ramps_robot.c_str(), ramps_robot.c_str(), topics::kSurfaceRamps);
-    } else {
+      subscribeRamps(ramps_robot);
+    } else if (!config_.discovery.enabled) {
       ROS_WARN("base_station: no localization/level_layout_file: each merged level is localized "
                "on its own and no robot changes level in the localization");
     }
-    for (const std::string& robot : config_.localization.robots) {
-      if (std::find(config_.robots.begin(), config_.robots.end(), robot) == config_.robots.end()) {
-        throw InputError("localization/robots: " + robot + " is not in robots");
-      }
-      localizers_.emplace(robot, std::make_unique<RobotLocalizationRos>(
-                                     nh_, robot, config_, layout, *station_, tf_buffer_,
-                                     tf_broadcaster_, [this] { acknowledge(); }, checkpoint_.journal()));
-    }
   }
 
-  /// Each leader's ramp entrances go to the followers (the robots that are not leaders).
-  void relayRampGoalsOfLeaders() {
-    std::vector<std::string> followers;
-    for (const std::string& robot : config_.robots) {
-      if (std::find(config_.leaders.begin(), config_.leaders.end(), robot) != config_.leaders.end()) {
-        subs_.push_back(subscribe<geometry_msgs::PoseStamped>(
-            "/" + robot + "/" + topics::kRampGoal, 10,
-            [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) {
-              // A restarted base station hears the last (latched) goal again.
-              if (relayed_goals_.count({robot, msg->header.stamp.toNSec()}) != 0) return;
-              pending_goals_.push_back({robot, *msg});
-              relayRampGoals();
-            }));
-      } else {
-        goal_pubs_[robot] = nh_.advertise<geometry_msgs::PoseStamped>(
-            "/" + robot + "/" + topics::kRampGoal, 10, true);
-        followers.push_back(robot);
-      }
+  void subscribeRamps(const std::string& ramps_robot) {
+    ramps_sub_ = subscribe<multilevel_mapping::SurfaceRamps>(
+        "/" + ramps_robot + "/" + topics::kSurfaceRamps, 2,
+        [this, ramps_robot](const multilevel_mapping::SurfaceRamps::ConstPtr& msg) {
+          station_->addBytesReceived(ramps_robot, ros::serialization::serializationLength(*msg));
+          pending_ramps_ = msg;
+          updateLayout();  // at once: a robot may be on the new ramp now
+        });
+    ROS_INFO("base_station: robots change level in the localization only on the ramps of %s's "
+             "2.5D map (/%s/%s)", ramps_robot.c_str(), ramps_robot.c_str(), topics::kSurfaceRamps);
+  }
+
+  /// Takes a robot into the team: its topics, its ramp goals (a leader's out, a follower's in),
+  /// and its localization when localization/robots lists it or, for a discovered robot, with
+  /// discovery/localize. A robot already in the team is left as it is.
+  void addRobot(const std::string& robot, bool leader, bool linked, bool discovered) {
+    if (robot_state_.count(robot) != 0) return;
+    const auto add = [&robot](std::vector<std::string>& list) {
+      if (!listed(list, robot)) list.push_back(robot);
+    };
+    add(config_.robots);
+    if (leader) add(config_.leaders);
+    if (linked) add(config_.linked_robots);
+    subscribeRobot(robot);
+    if (leader) {
+      subs_.push_back(subscribe<geometry_msgs::PoseStamped>(
+          "/" + robot + "/" + topics::kRampGoal, 10,
+          [this, robot](const geometry_msgs::PoseStamped::ConstPtr& msg) {
+            // A restarted base station hears the last (latched) goal again.
+            if (relayed_goals_.count({robot, msg->header.stamp.toNSec()}) != 0) return;
+            pending_goals_.push_back({robot, *msg});
+            relayRampGoals();
+          }));
+    } else {
+      goal_pubs_[robot] = nh_.advertise<geometry_msgs::PoseStamped>(
+          "/" + robot + "/" + topics::kRampGoal, 10, true);
+      ramp_goals_->addFollower(robot);
     }
-    ramp_goals_.emplace(std::move(followers), config_.ramp_goals);
+    const LocalizationNodeConfig& localization = config_.localization;
+    if (localization.enabled && (listed(localization.robots, robot) ||
+                                 (discovered && config_.discovery.localize))) {
+      // Its maps come with the next merge.
+      localizers_.emplace(robot, std::make_unique<RobotLocalizationRos>(
+                                     nh_, robot, config_, layout_, *station_, tf_buffer_,
+                                     tf_broadcaster_, [this] { acknowledge(); }, checkpoint_.journal()));
+    }
+    if (leader && discovered && localization.enabled && localization.ramps_robot.empty() &&
+        localization.level_layout_file.empty()) {
+      config_.localization.ramps_robot = robot;
+      subscribeRamps(robot);
+    }
+    if (discovered) discovered_.push_back({robot, leader, linked});
+  }
+
+  /// An announcement on /team/members: a new robot joins (with discovery); a known one is
+  /// checked against how it is listed. A bad one is named and ignored.
+  void onTeamMember(const multilevel_mapping::TeamMember& msg) {
+    using multilevel_mapping::TeamMember;
+    const std::string from = std::string(team::kMembersTopic) + " from " +
+                             (msg.node.empty() ? std::string("a node without a name") : msg.node);
+    std::string problem;
+    if (msg.robot.empty() || msg.robot.front() == '/' || !ros::names::validate(msg.robot, problem)) {
+      ROS_ERROR("base_station: %s: robot '%s' is not a namespace without its leading slash%s%s: "
+                "ignored", from.c_str(), msg.robot.c_str(), problem.empty() ? "" : ": ",
+                problem.c_str());
+      return;
+    }
+    if (msg.role != TeamMember::LEADER && msg.role != TeamMember::FOLLOWER) {
+      ROS_ERROR("base_station: %s: robot %s has role '%s', neither '%s' nor '%s': ignored",
+                from.c_str(), msg.robot.c_str(), msg.role.c_str(), TeamMember::LEADER.c_str(),
+                TeamMember::FOLLOWER.c_str());
+      return;
+    }
+    const bool leader = msg.role == TeamMember::LEADER;
+    if (robot_state_.count(msg.robot) != 0) {
+      if (listed(config_.leaders, msg.robot) != leader || listed(config_.linked_robots, msg.robot) != msg.linked) {
+        ROS_WARN("base_station: %s: %s says it is a%s %s, but it is taken in as a%s %s: "
+                 "check the lists robots, leaders and linked_robots", from.c_str(), msg.robot.c_str(),
+                 msg.linked ? " linked" : "", msg.role.c_str(),
+                 listed(config_.linked_robots, msg.robot) ? " linked" : "",
+                 listed(config_.leaders, msg.robot) ? "leader" : "follower");
+      }
+      return;
+    }
+    if (!config_.discovery.enabled) {
+      ROS_WARN("base_station: %s: %s is not in robots and discovery/enabled is false: ignored",
+               from.c_str(), msg.robot.c_str());
+      return;
+    }
+    addRobot(msg.robot, leader, msg.linked, true);
+    ROS_INFO("base_station: %s joined the team (%s%s%s, announced by %s), %zu robots now",
+             msg.robot.c_str(), msg.linked ? "linked " : "", msg.role.c_str(),
+             localizers_.count(msg.robot) != 0 ? ", localized" : "", msg.node.c_str(),
+             robot_state_.size());
   }
 
   /// Moves each waiting goal from its leader's map into the map of the follower that
@@ -332,6 +410,7 @@ class BaseStationNode {
   // connected, so a simulator that waits for its publisher never starts before the base
   // station can hear the first poses.
   void onReadyCheck(const ros::WallTimerEvent&) {
+    if (robot_state_.size() < static_cast<std::size_t>(config_.discovery.wait_for_robots)) return;
     for (const auto& [robot, state] : robot_state_) {
       const auto link = link_receivers_.find(robot);
       const std::uint32_t publishers = link != link_receivers_.end() ? link->second->numPublishers()
@@ -373,8 +452,11 @@ class BaseStationNode {
 
   void onInitialPose(const std::string& robot, const geometry_msgs::PoseWithCovarianceStamped& msg) {
     // A restarted base station hears the latched start pose again: taken already, and taking it
-    // again would put the localization back at the start.
-    std::vector<std::uint8_t> bytes = ros_bytes::serialize(msg);
+    // again would put the localization back at the start. The sequence number does not count:
+    // rospy numbers a latched message anew for each subscriber it sends it to.
+    geometry_msgs::PoseWithCovarianceStamped unnumbered = msg;
+    unnumbered.header.seq = 0;
+    std::vector<std::uint8_t> bytes = ros_bytes::serialize(unnumbered);
     if (bytes == robot_state_[robot].initial_pose) return;
     robot_state_[robot].initial_pose = std::move(bytes);
     if (!msg.header.frame_id.empty() && msg.header.frame_id != config_.map_frame) {
@@ -463,8 +545,9 @@ class BaseStationNode {
       ROS_INFO("base_station: %zu ramps from %s's 2.5D map join %zu levels", layout_ramps_,
                robot.c_str(), layout.levels.size());
     }
-    for (auto& [name, localizer] : localizers_) localizer->setLayout(layout);
     ramp_goals_->setKnownRamps(layout.ramps);
+    layout_ = layout;  // for the localizers of robots that join later
+    for (auto& [name, localizer] : localizers_) localizer->setLayout(layout);
   }
 
   void publishMergeStatus() {
@@ -587,6 +670,9 @@ class BaseStationNode {
     if (station == sections.end()) throw InputError(where + ": no station section");
     bytes::Reader station_bytes(station->second, where + " [station]");
     station_->loadState(station_bytes);  // changes nothing when it throws
+    // The discovered robots first: the other parts hold their state. (Those that announce
+    // themselves again are known then; those gone for good are not lost.)
+    checkpoint_.loadPart(sections, "team", [this](bytes::Reader& in) { loadTeam(in); });
     // The rest is each on its own: a part that fails starts fresh, the others resume.
     checkpoint_.loadPart(sections, "node", [this](bytes::Reader& in) { loadNodeState(in); });
     for (auto& [robot, localizer] : localizers_) {
@@ -605,6 +691,7 @@ class BaseStationNode {
     const auto started = std::chrono::steady_clock::now();  // the state's serialisation counts too
     checkpoint::Sections sections;
     NodeCheckpoint::addPart(sections, "station", [this](bytes::Writer& out) { station_->saveState(out); });
+    NodeCheckpoint::addPart(sections, "team", [this](bytes::Writer& out) { saveTeam(out); });
     NodeCheckpoint::addPart(sections, "node", [this](bytes::Writer& out) { saveNodeState(out); });
     for (const auto& [robot, localizer] : localizers_) {
       NodeCheckpoint::addPart(sections, "localizer/" + robot,
@@ -618,6 +705,37 @@ class BaseStationNode {
       station_->addTimings("base_station_checkpoint", {*ms});
     }
   }
+
+  void saveTeam(bytes::Writer& out) const {
+    out.header(kTeamMagic, kTeamFormat);
+    out.u64(discovered_.size());
+    for (const Member& member : discovered_) {
+      out.str(member.robot);
+      out.u8(member.leader);
+      out.u8(member.linked);
+    }
+  }
+
+  // All or nothing: every name is checked before the first robot is added.
+  void loadTeam(bytes::Reader& in) {
+    in.expectHeader(kTeamMagic, kTeamFormat, "base station team");
+    std::vector<Member> members;
+    for (std::size_t i = bytes::readCount(in, 10, "robots"); i > 0; --i) {
+      Member member;
+      member.robot = in.str(256);
+      std::string problem;
+      if (member.robot.empty() || member.robot.front() == '/' || !ros::names::validate(member.robot, problem)) {
+        in.fail("robot '" + member.robot + "' is not a namespace");
+      }
+      member.leader = in.u8() != 0;
+      member.linked = in.u8() != 0;
+      members.push_back(std::move(member));
+    }
+    for (const Member& member : members) addRobot(member.robot, member.leader, member.linked, true);
+  }
+
+  static constexpr char kTeamMagic[4] = {'M', 'L', 'B', 'T'};
+  static constexpr std::uint32_t kTeamFormat = 1;
 
   void saveNodeState(bytes::Writer& out) const {
     out.header(kNodeStateMagic, kNodeStateFormat);
@@ -752,6 +870,14 @@ class BaseStationNode {
   std::vector<ros::Subscriber> subs_;
   ros::Subscriber status_sub_;
   ros::Subscriber ramps_sub_;
+  ros::Subscriber team_sub_;
+  struct Member {
+    std::string robot;
+    bool leader = false;
+    bool linked = false;
+  };
+  std::vector<Member> discovered_;  // in the order they joined
+  LevelLayout layout_;              // where robots change level, as of now
   std::vector<std::pair<std::string, geometry_msgs::PoseStamped>> pending_goals_;  // (leader, goal)
   std::map<std::string, ros::Publisher> goal_pubs_;  // per follower
   std::optional<RampGoalAssigner> ramp_goals_;      // which follower goes to which ramp

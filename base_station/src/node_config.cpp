@@ -56,8 +56,21 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
       section.fail("min_ramp_slope_deg", "must lie in (0, 90)");
     }
   });
+  reader.getSection("discovery", config.discovery, [](ConfigReader& section, DiscoveryConfig& discovery) {
+    section.get("enabled", discovery.enabled);
+    section.get("localize", discovery.localize);
+    section.get("wait_for_robots", discovery.wait_for_robots);
+    section.rejectUnknownKeys();
+    if (discovery.wait_for_robots < 0) section.fail("wait_for_robots", "must not be negative");
+  });
   reader.rejectUnknownKeys();
-  if (config.robots.empty()) reader.fail("robots", "list at least one robot namespace");
+  const bool discover = config.discovery.enabled;
+  if (config.robots.empty() && !discover) {
+    reader.fail("robots", "list at least one robot namespace, or set discovery/enabled");
+  }
+  for (const std::string& robot : config.robots) {
+    if (robot.empty() || robot.front() == '/') reader.fail("robots", "'" + robot + "' is not a namespace without its leading slash");
+  }
   for (const std::string& leader : config.leaders) {
     if (std::find(config.robots.begin(), config.robots.end(), leader) == config.robots.end()) {
       reader.fail("leaders", leader + " is not in robots");
@@ -68,10 +81,18 @@ void loadBaseStationNodeConfig(ConfigReader& reader, BaseStationNodeConfig& conf
       reader.fail("linked_robots", robot + " is not in robots");
     }
   }
+  // With discovery, the localization may name robots that are yet to announce themselves.
+  const auto listed = [&config](const std::string& robot) {
+    return std::find(config.robots.begin(), config.robots.end(), robot) != config.robots.end();
+  };
   const std::string& ramps_robot = config.localization.ramps_robot;
-  if (!ramps_robot.empty() &&
-      std::find(config.robots.begin(), config.robots.end(), ramps_robot) == config.robots.end()) {
-    reader.child("localization").fail("ramps_robot", ramps_robot + " is not in robots");
+  if (!ramps_robot.empty() && !discover && !listed(ramps_robot)) {
+    reader.child("localization").fail("ramps_robot", ramps_robot + " is not in robots (and discovery is off)");
+  }
+  for (const std::string& robot : config.localization.robots) {
+    if (config.localization.enabled && !discover && !listed(robot)) {
+      reader.child("localization").fail("robots", robot + " is not in robots (and discovery is off)");
+    }
   }
   if (!(config.merge_period_s > 0.0)) reader.fail("merge_period_s", "must be positive");
   if (config.output_dir.empty()) reader.fail("output_dir", "must not be empty");

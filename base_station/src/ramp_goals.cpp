@@ -15,7 +15,7 @@ constexpr double kOppositeHeadingsRad = 45.0 * M_PI / 180.0;
 }  // namespace
 
 RampGoalAssigner::RampGoalAssigner(std::vector<std::string> followers, RampGoalConfig config)
-    : followers_(std::move(followers)), config_(config) {
+    : followers_(std::move(followers)), given_followers_(followers_.size()), config_(config) {
   const auto positive = [](const char* key, double value) {
     if (!(value > 0.0) || !std::isfinite(value)) {
       throw InputError(std::string("ramp goals: ") + key + " must be positive and finite, not " +
@@ -29,6 +29,12 @@ RampGoalAssigner::RampGoalAssigner(std::vector<std::string> followers, RampGoalC
     throw InputError("ramp goals: min_ramp_slope_deg must be below 90, not " +
                      std::to_string(config_.min_ramp_slope_deg));
   }
+}
+
+void RampGoalAssigner::addFollower(const std::string& follower) {
+  if (std::find(followers_.begin(), followers_.end(), follower) != followers_.end()) return;
+  const auto added = followers_.begin() + static_cast<std::ptrdiff_t>(given_followers_);
+  followers_.insert(std::upper_bound(added, followers_.end(), follower), follower);
 }
 
 std::optional<std::size_t> RampGoalAssigner::knownRampAt(const Pose3& T_map_entrance) const {

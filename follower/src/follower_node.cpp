@@ -12,6 +12,7 @@
 #include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/node_checkpoint.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
+#include "multilevel_mapping/ros/team_member.hpp"
 
 #include <multilevel_mapping/LevelGrid.h>
 #include <multilevel_mapping/SimStatus.h>
@@ -86,6 +87,8 @@ class FollowerNode {
       }
     }
     if (checkpoint_.enabled()) resume(resumed.has_value());
+    // Last: a base station that discovers robots subscribes to what is advertised by now.
+    team_pub_ = team::announce(nh_, multilevel_mapping::TeamMember::FOLLOWER, config_.link.enabled);
   }
 
   /// At the end of the run (the simulator said done) the checkpoint is not needed any more.
@@ -642,6 +645,7 @@ class FollowerNode {
   std::size_t reported_dropped_ = 0;
   ros::Publisher pose_pub_, grid_pub_, point_map_pub_, timing_pub_, done_pub_;
   std::optional<link_ros::LinkSender> link_;  // config_.link.enabled
+  ros::Publisher team_pub_;  // this robot on /team/members, latched
   ros::Subscriber scan_sub_, odom_sub_, imu_sub_, status_sub_;
   // Driving (drive: true).
   std::optional<Navigator> navigator_;

@@ -18,6 +18,7 @@
 #include "multilevel_mapping/ros/link_ros.hpp"
 #include "multilevel_mapping/ros/node_checkpoint.hpp"
 #include "multilevel_mapping/ros/ros_conversions.hpp"
+#include "multilevel_mapping/ros/team_member.hpp"
 
 #include <multilevel_mapping/EdgeFeatures.h>
 #include <multilevel_mapping/LevelGrid.h>
@@ -127,6 +128,8 @@ class LeaderNode {
       }
     }
     if (checkpoint_.enabled()) resume(resumed.has_value());
+    // Last: a base station that discovers robots subscribes to what is advertised by now.
+    team_pub_ = team::announce(nh_, multilevel_mapping::TeamMember::LEADER, config_.link.enabled);
   }
 
   ~LeaderNode() { exportMap(); }
@@ -786,6 +789,7 @@ class LeaderNode {
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   ros::Publisher pose_pub_, scan_pub_, features_pub_, grid_pub_, ramps_pub_, timing_pub_, done_pub_;
   std::optional<link_ros::LinkSender> link_;  // config_.link.enabled
+  ros::Publisher team_pub_;  // this robot on /team/members, latched
   ros_checkpoint::NodeCheckpoint checkpoint_{"leader.ckpt"};
   std::optional<ros::Time> last_checkpoint_stamp_;
   std::optional<ros::Time> last_ack_stamp_;

@@ -16,11 +16,12 @@ namespace mlm::base_station {
 /// The base station's Monte Carlo localization of the robots in the merged map.
 struct LocalizationNodeConfig {
   bool enabled = true;                          ///< run it at all
-  std::vector<std::string> robots{"follower"};  ///< robots localized from their 2D `scan`
+  /// Robots localized from their 2D `scan`: of `robots`, or with discovery ones to be discovered.
+  std::vector<std::string> robots{"follower"};
   /// World file whose `levels` and `ramps` say where particles may change level ("": every
   /// merged level is its own place and no particle changes level, unless ramps_robot is set).
   std::string level_layout_file;
-  /// Robot (of `robots`) whose 2.5D map's ramps, on /<robot>/surface_ramps, say where particles
+  /// Robot (of `robots`, or one to be discovered) whose 2.5D map's ramps, on /<robot>/surface_ramps, say where particles
   /// may change level, replacing the layout as the map grows; "": none. Not with
   /// level_layout_file.
   std::string ramps_robot;
@@ -35,9 +36,23 @@ struct LocalizationNodeConfig {
 
 using checkpoint::CheckpointConfig;
 
+/// Robots that announce themselves on /team/members (their mapping nodes do) join the team at
+/// run time, besides those listed in `robots`.
+struct DiscoveryConfig {
+  bool enabled = true;
+  /// Localize every discovered robot from its 2D `scan`; false: only those in
+  /// localization/robots.
+  bool localize = true;
+  /// Lockstep: the first frame is acknowledged once this many robots are known (listed or
+  /// discovered), so that a simulated team starts with every robot heard from.
+  int wait_for_robots = 0;
+};
+
 struct BaseStationNodeConfig {
-  std::vector<std::string> robots{"follower"};  ///< robot namespaces to listen to
-  /// Robots of `robots` in the paper's leader role, for the report's paper_tables.
+  /// Robot namespaces to listen to from the start; may be empty with discovery.
+  std::vector<std::string> robots{"follower"};
+  /// Robots of `robots` in the paper's leader role (their ramp goals go to the followers, and
+  /// the report's paper_tables).
   std::vector<std::string> leaders;
   /// Robots of `robots` whose grids and poses come over the store-and-forward link
   /// (LinkUplink messages) rather than their level_grid and pose topics.
@@ -58,6 +73,7 @@ struct BaseStationNodeConfig {
   BaseStationConfig core;             ///< section `merger`
   LocalizationNodeConfig localization;  ///< section `localization`
   RampGoalConfig ramp_goals;          ///< section `ramp_goals`: the leaders' ramps to followers
+  DiscoveryConfig discovery;          ///< section `discovery`
 };
 
 /// Reads the keys of LocalizationNodeConfig; throws InputError on an unknown key or a bad value.

@@ -68,6 +68,10 @@ class RampGoalAssigner {
   /// Whether two entrances are one ramp (see RampGoalConfig).
   bool sameRamp(const Pose3& a, const Pose3& b) const;
   const std::vector<std::string>& followers() const { return followers_; }
+  /// A follower that joined the team (discovered). Those added come after the ones given to the
+  /// constructor, in name order, so that who wins a tie does not depend on who announced
+  /// itself first. Adding a follower again changes nothing.
+  void addFollower(const std::string& follower);
   /// Goals sent to `follower` so far (0 for a robot that is not a follower).
   int goalsSent(const std::string& follower) const;
 
@@ -78,6 +82,7 @@ class RampGoalAssigner {
 
  private:
   std::vector<std::string> followers_;
+  std::size_t given_followers_ = 0;  // the constructor's, first in followers_
   RampGoalConfig config_;
   std::vector<Ramp> ramps_;
   std::vector<base_station::Ramp> known_ramps_;
