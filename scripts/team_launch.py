@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Writes the launch file of a team: the simulator, one follower.launch or leader.launch per
 robot of a world file (any number of each, in its own namespace, named as in the world), and
-the base station listening to all of them. roslaunch has no loops, so the robots of the world
-file become includes here.
+the base station, which discovers them (each announces itself on /team/members) and waits for
+all of them before the first frame. roslaunch has no loops, so the robots of the world file
+become includes here.
 
   scripts/team_launch.py <world.yaml> <out.launch>
 
@@ -91,10 +92,13 @@ def team_launch(world_file):
     ramps_robot = leaders[0] if leaders else ""
     lines += [
         '  <include file="$(find multilevel_mapping)/launch/base_station.launch">',
-        '    <arg name="robots" value="%s"/>' % yaml_list(names),
-        '    <arg name="localized_robots" value="%s"/>' % yaml_list(names),
-        '    <arg name="leaders" value="%s"/>' % yaml_list(leaders),
-        '    <arg name="linked_robots" value="$(arg linked)"/>',
+        # No lists: each robot announces itself (role, link) and the base station discovers
+        # and localizes it; lockstep starts once all of them are known.
+        '    <arg name="robots" value="[]"/>',
+        '    <arg name="localized_robots" value="[]"/>',
+        '    <arg name="leaders" value="[]"/>',
+        '    <arg name="linked_robots" value="[]"/>',
+        '    <arg name="wait_for_robots" value="%d"/>' % len(names),
         '    <arg name="output_dir" value="$(arg output_dir)"/>',
         '    <arg name="exit_when_done" value="$(arg exit_when_done)"/>',
         '    <arg name="respawn" value="$(arg respawn)"/>',

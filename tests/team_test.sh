@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The demo of a team on four_robots (one leader, three followers, named as in the world file)
-# through scripts/demo.sh, which writes its launch file with scripts/team_launch.py: every robot
+# through scripts/demo.sh, which writes its launch file with scripts/team_launch.py: the base
+# station, given no list, discovers the four robots from their announcements; every robot
 # maps and is localized within the base station's figures (own ATE RMSE x, y at most 3 cm for
 # the followers, 5 cm in x, y, z for the leader; the base station's localization at most 5 cm
 # in x and y), the robots that climb reach all four levels, the merged maps lie on the walls,
@@ -51,8 +52,13 @@ check(cpu.get("robots") == 4 and cpu.get("cpu_s", 0) > 0 and cpu.get("per_robot_
       f"base station CPU {cpu.get('cpu_s', 0):.1f} s for {cpu.get('robots')} robots: "
       f"{1000 * cpu.get('per_robot_per_sim_s', 0):.1f} ms per robot per second of sim time")
 
-# The ramp goals sent, in map: (follower, x, y, z).
 log = open(f"{work}/four_robots/roslaunch.log").read()
+# The launch lists no robots: the base station took each in from its announcement.
+joined = dict(re.findall(r"base_station: (\w+) joined the team \((leader|follower), localized", log))
+check(joined == {"leader_1": "leader", "follower_1": "follower", "follower_2": "follower",
+                 "follower_3": "follower"}, f"discovered and localized: {joined}")
+
+# The ramp goals sent, in map: (follower, x, y, z).
 sent = [(m.group(1), float(m.group(2)), float(m.group(3)), float(m.group(4))) for m in re.finditer(
     r"ramp entrance \(\S+, \S+\) sent to (\w+) as \(\S+, \S+\) in \S+, \((\S+), (\S+), (\S+)\) in map", log)]
 print("      ramp goals sent: " + ", ".join(f"{f} ({x:.1f}, {y:.1f}, {z:.1f})" for f, x, y, z in sent))
