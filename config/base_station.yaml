@@ -49,6 +49,15 @@ localization:                 # Monte Carlo localization of the robots in the me
   max_tilt_deg: 1.0           # tilted more than this (on a ramp): odometry only [deg]
   publish_tf: false           # tf map -> <robot>/odom (our robots publish <robot>/map -> odom)
   global_without_start_pose: true  # no initial_pose: localize globally once a map exists
+  traversed_ramps:            # where a robot drove from one floor to another, its particles may
+    enabled: true             # change level too, until a leader's map holds that ramp (no world file)
+    on_level_tolerance_m: 0.03  # a robot's height this near a merged level's floor, driven
+    landing_m: 1.0            # this far: on that level (passing a floor's height on a ramp is not) [m]
+    width_m: 1.0              # the driven ramp's rectangle across the track [m]
+    min_slope_deg: 3.0        # a climb between two floors this steep at least,
+    max_slope_deg: 30.0       # at most,
+    max_length_m: 30.0        # this long at most [m],
+    min_straightness: 0.9     # and this straight (run over path driven) is a ramp
   localizer:
     scan_matched_hypotheses: true  # seed and inject particles where the scan fits the map
     relocalize_period_s: 1.0  # at most one whole-map scan match per this sim time [s]

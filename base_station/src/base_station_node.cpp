@@ -10,6 +10,7 @@
 
 #include "multilevel_mapping/base_station/node_config.hpp"
 #include "multilevel_mapping/base_station/ramp_goals.hpp"
+#include "multilevel_mapping/base_station/traversed_ramps.hpp"
 #include "multilevel_mapping/common/checkpoint_file.hpp"
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/common/state_bytes.hpp"
@@ -141,18 +142,22 @@ class BaseStationNode {
   }
 
   /// Where robots change level: a world file's layout, or ramps_robot's ramps as they come (with
-  /// discovery and neither set: those of the first leader to join). The localizers come with
-  /// their robots (addRobot).
+  /// discovery and neither set: those of the first leader to join), and without a world file
+  /// the ramps robots drove (traversed_ramps). The localizers come with their robots (addRobot).
   void setUpLocalization() {
-    const std::string& ramps_robot = config_.localization.ramps_robot;
-    if (!config_.localization.level_layout_file.empty()) {
-      layout_ = loadLevelLayout(config_.localization.level_layout_file);  // InputError: fatal
+    const LocalizationNodeConfig& localization = config_.localization;
+    if (!localization.level_layout_file.empty()) {
+      mapped_layout_ = loadLevelLayout(localization.level_layout_file);  // InputError: fatal
+      layout_ = mapped_layout_;
       ramp_goals_->setKnownRamps(layout_.ramps);
-    } else if (!ramps_robot.empty()) {
-      subscribeRamps(ramps_robot);
+      return;
+    }
+    if (localization.traversed_ramps.enabled) traversed_.emplace(localization.traversed_ramps);
+    if (!localization.ramps_robot.empty()) {
+      subscribeRamps(localization.ramps_robot);
     } else if (!config_.discovery.enabled) {
-      ROS_WARN("base_station: no localization/level_layout_file: each merged level is localized "
-               "on its own and no robot changes level in the localization");
+      ROS_WARN("base_station: no localization/level_layout_file or ramps_robot: robots change level "
+               "in the localization only %s", traversed_ ? "on the ramps they drove" : "nowhere");
     }
   }
 
@@ -374,8 +379,46 @@ class BaseStationNode {
   }
 
   void takePose(const std::string& robot, const geometry_msgs::PoseStamped& msg) {
-    station_->addEstimate(robot, msg.header.stamp.toSec(), ros_conversions::fromPoseMsg(msg.pose));
+    const Pose3 T_robotmap_base = ros_conversions::fromPoseMsg(msg.pose);
+    station_->addEstimate(robot, msg.header.stamp.toSec(), T_robotmap_base);
     last_sim_stamp_ = std::max(last_sim_stamp_, msg.header.stamp);
+    if (traversed_) traceRamps(robot, T_robotmap_base);
+  }
+
+  /// The robot's own height estimate, moved into `map`, against the merged levels' floors: a
+  /// ramp it drove goes into every localizer's layout at once.
+  void traceRamps(const std::string& robot, const Pose3& T_robotmap_base) {
+    const std::optional<Pose3> T_map_robotmap = station_->robotPose(robot);
+    if (!T_map_robotmap) return;
+    const std::vector<LevelFloor> floors = knownFloors();
+    const std::optional<std::size_t> found =
+        traversed_->addPosition(robot, (*T_map_robotmap * T_robotmap_base).translation(), floors);
+    if (!found) return;
+    const Ramp& ramp = traversed_->ramps()[*found];
+    ROS_INFO("base_station: %s drove a ramp from level %d to level %d, (%.2f, %.2f) to (%.2f, %.2f) "
+             "in map: robots change level there until a leader's map holds it", robot.c_str(),
+             ramp.from_level, ramp.to_level, ramp.start.x(), ramp.start.y(), ramp.end.x(), ramp.end.y());
+    publishLayout();
+  }
+
+  std::vector<LevelFloor> knownFloors() const {
+    std::vector<LevelFloor> floors;
+    const LevelRegistry& levels = station_->levels();
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      const auto id = static_cast<LevelId>(i);
+      floors.push_back({id, levels.heightOf(id)});
+    }
+    return floors;
+  }
+
+  /// Every localizer's layout: the mapped one (a leader's ramps or the world file's) with the
+  /// driven ramps that no mapped ramp lies at.
+  void publishLayout() {
+    LevelLayout layout = traversed_ ? withRampsAdded(mapped_layout_, traversed_->ramps(), knownFloors())
+                                    : mapped_layout_;
+    ramp_goals_->setKnownRamps(mapped_layout_.ramps);
+    layout_ = layout;  // for the localizers of robots that join later
+    for (auto& [name, localizer] : localizers_) localizer->setLayout(layout);
   }
 
   // A linked robot's uplink of the frame at `stamp` was delivered (its packets applied): for
@@ -545,9 +588,8 @@ class BaseStationNode {
       ROS_INFO("base_station: %zu ramps from %s's 2.5D map join %zu levels", layout_ramps_,
                robot.c_str(), layout.levels.size());
     }
-    ramp_goals_->setKnownRamps(layout.ramps);
-    layout_ = layout;  // for the localizers of robots that join later
-    for (auto& [name, localizer] : localizers_) localizer->setLayout(layout);
+    mapped_layout_ = std::move(layout);
+    publishLayout();
   }
 
   void publishMergeStatus() {
@@ -675,6 +717,17 @@ class BaseStationNode {
     checkpoint_.loadPart(sections, "team", [this](bytes::Reader& in) { loadTeam(in); });
     // The rest is each on its own: a part that fails starts fresh, the others resume.
     checkpoint_.loadPart(sections, "node", [this](bytes::Reader& in) { loadNodeState(in); });
+    // The localizers keep their layouts in their own parts.
+    if (traversed_) {
+      checkpoint_.loadPart(sections, "traversed_ramps", [this](bytes::Reader& in) {
+        TraversedRamps traversed = *traversed_;
+        traversed.load(in);
+        LevelLayout mapped = readLayout(in);
+        *traversed_ = std::move(traversed);
+        mapped_layout_ = std::move(mapped);
+        layout_ = withRampsAdded(mapped_layout_, traversed_->ramps(), knownFloors());
+      });
+    }
     for (auto& [robot, localizer] : localizers_) {
       checkpoint_.loadPart(sections, "localizer/" + robot,
                            [&localizer = localizer](bytes::Reader& in) { localizer->loadState(in); });
@@ -692,6 +745,12 @@ class BaseStationNode {
     checkpoint::Sections sections;
     NodeCheckpoint::addPart(sections, "station", [this](bytes::Writer& out) { station_->saveState(out); });
     NodeCheckpoint::addPart(sections, "team", [this](bytes::Writer& out) { saveTeam(out); });
+    if (traversed_) {
+      NodeCheckpoint::addPart(sections, "traversed_ramps", [this](bytes::Writer& out) {
+        traversed_->save(out);
+        writeLayout(out, mapped_layout_);  // a ramp found before the leader's ramps are heard again
+      });
+    }
     NodeCheckpoint::addPart(sections, "node", [this](bytes::Writer& out) { saveNodeState(out); });
     for (const auto& [robot, localizer] : localizers_) {
       NodeCheckpoint::addPart(sections, "localizer/" + robot,
@@ -878,6 +937,8 @@ class BaseStationNode {
   };
   std::vector<Member> discovered_;  // in the order they joined
   LevelLayout layout_;              // where robots change level, as of now
+  LevelLayout mapped_layout_;       // a leader's ramps (ramps_robot's) or the world file's
+  std::optional<TraversedRamps> traversed_;  // the ramps robots drove (traversed_ramps/enabled)
   std::vector<std::pair<std::string, geometry_msgs::PoseStamped>> pending_goals_;  // (leader, goal)
   std::map<std::string, ros::Publisher> goal_pubs_;  // per follower
   std::optional<RampGoalAssigner> ramp_goals_;      // which follower goes to which ramp

@@ -70,6 +70,8 @@ class BaseStation {
   /// level_tolerance_m), registering a new one when no level is that near: the id its grids
   /// will be merged under.
   LevelId levelAt(double height_in_map_m) { return levels_.levelAt(height_in_map_m); }
+  /// The merged levels known so far (ids 0..size-1 and their floor heights).
+  const LevelRegistry& levels() const { return levels_; }
   /// A robot's latest grid of one of its levels, in its own map frame. Robot level 0 is the level
   /// it starts on: the one aligned when the start pose is unknown.
   void updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid);

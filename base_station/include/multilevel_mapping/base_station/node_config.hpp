@@ -6,6 +6,7 @@
 #include "multilevel_mapping/base_station/ramp_goals.hpp"
 #include "multilevel_mapping/base_station/robot_localizer.hpp"
 #include "multilevel_mapping/base_station/scan_observation.hpp"
+#include "multilevel_mapping/base_station/traversed_ramps.hpp"
 #include "multilevel_mapping/common/checkpoint_config.hpp"
 
 #include <string>
@@ -32,6 +33,9 @@ struct LocalizationNodeConfig {
   /// Without a start pose on <robot>/initial_pose, localize globally once a map exists.
   bool global_without_start_pose = true;
   RobotLocalizerConfig localizer;  ///< section `localizer`
+  /// Section `traversed_ramps`: where a robot drove from one floor to another, its particles
+  /// may change level too, until a leader's map holds the ramp. Not with level_layout_file.
+  TraversedRampConfig traversed_ramps;
 };
 
 using checkpoint::CheckpointConfig;
