@@ -12,7 +12,6 @@ add_library(mlm_base_station_core
   src/scan_relocalizer.cpp
   src/robot_localizer.cpp
   src/ramp_goals.cpp
-  src/traversed_ramps.cpp
   src/node_config.cpp)
 target_include_directories(mlm_base_station_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # OpenCV only for the PNG figures, inside figures.cpp.
@@ -28,7 +27,6 @@ mlm_add_gtest(base_station_test mlm_base_station_core yaml-cpp)
 mlm_add_gtest(run_report_test mlm_base_station_core yaml-cpp)
 mlm_add_gtest(figures_test mlm_base_station_core ${OpenCV_LIBS})
 mlm_add_gtest(ramp_goals_test mlm_base_station_core)
-mlm_add_gtest(traversed_ramps_test mlm_base_station_core)
 target_include_directories(figures_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(base_station_node src/base_station_node.cpp src/robot_localization_ros.cpp)

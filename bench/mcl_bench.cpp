@@ -2,12 +2,16 @@
 // (motion, 60-beam likelihood-field weighting, resampling, which is forced every update) with a
 // fixed particle count on the ground floor of sim/worlds/two_level_ramp.yaml rasterised at
 // 0.05 m; the robot laps the hall. MclMapUpdate/ours/<cells>: setLevelMap (distance transform
-// and log-likelihood table) on a 400 x 300 and a 1000 x 1000 grid.
+// and log-likelihood table) on a 400 x 300 and a 1000 x 1000 grid. TraversedRamps/ours: one
+// robot position against four floors, the robot driving a 7 m ramp up and down between 1 m
+// landings (what the base station adds to each pose it takes, next to an MCL update).
 #include "multilevel_mapping/base_station/monte_carlo_localizer.hpp"
+#include "multilevel_mapping/base_station/traversed_ramps.hpp"
 #include "wall_segments.hpp"
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <limits>
 #include <random>
 
@@ -107,8 +111,27 @@ void MclMapUpdate(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * width * height);
 }
 
+void TraversedRampsPosition(benchmark::State& state) {
+  const std::vector<LevelFloor> floors = {{0, 0.0}, {1, 0.8}, {2, 1.2}, {3, 2.0}};
+  // Back and forth along y at 0.05 m per pose: 2 m on the floor, 7 m up to 1.2 m, 2 m on top.
+  std::vector<Vector3> lap;
+  for (int i = 0; i <= 220; ++i) {
+    const double y = 0.05 * i;
+    lap.emplace_back(0.0, y, 1.2 * std::clamp((y - 2.0) / 7.0, 0.0, 1.0));
+  }
+  for (int i = 219; i > 0; --i) lap.push_back(lap[static_cast<std::size_t>(i)]);
+  TraversedRamps ramps;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ramps.addPosition("robot", lap[i], floors));
+    i = (i + 1) % lap.size();
+  }
+  state.counters["ramps"] = static_cast<double>(ramps.ramps().size());
+}
+
 }  // namespace
 
+BENCHMARK(TraversedRampsPosition)->Name("TraversedRamps/ours")->Unit(benchmark::kNanosecond);
 BENCHMARK(Mcl)->Name("Mcl/ours")->Arg(500)->Arg(2000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(MclMapUpdate)->Name("MclMapUpdate/ours")->Args({400, 300})->Args({1000, 1000})
     ->Unit(benchmark::kMillisecond);
