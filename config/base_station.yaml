@@ -49,6 +49,8 @@ localization:                 # Monte Carlo localization of the robots in the me
   max_tilt_deg: 1.0           # tilted more than this (on a ramp): odometry only [deg]
   publish_tf: false           # tf map -> <robot>/odom (our robots publish <robot>/map -> odom)
   global_without_start_pose: true  # no initial_pose: localize globally once a map exists
+  max_height_mismatch_m: 0.3  # a robot's own height this far off its estimate's: odometry only
+  height_mismatch_give_up_s: 60.0  # ... for at most this long (then: it has no usable height) [s]
   traversed_ramps:            # where a robot drove from one floor to another, its particles may
     enabled: true             # change level too, until a leader's map holds that ramp (no world file)
     on_level_tolerance_m: 0.03  # a robot's height this near a merged level's floor, driven

@@ -11,7 +11,7 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/sanitize_build.sh"
 # The gtests are registered under their target's name; the rostests and the scripted tests are
 # left out (their nodes would need the sanitizer's runtime under roslaunch).
-exclude='rostest|replay_test|link_outage_test|crash_test|offline_test|multi_machine_test|team_test'
+exclude='rostest|replay_test|link_outage_test|crash_test|offline_test|multi_machine_test|team_test|team_eight_test'
 mapfile -t tests < <(cd "${MLM_SANITIZE_DIR}" && ctest -N | sed -n 's/.*Test *#[0-9]*: \(.*\)/\1/p' \
                       | grep -Ev "${exclude}" | sed 's/^fuzz_\(.*\)_regressions$/fuzz_\1/')
 if [ ${#tests[@]} -eq 0 ]; then

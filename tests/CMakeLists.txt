@@ -80,9 +80,13 @@ add_test(NAME multi_machine_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/multi_machine_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(multi_machine_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 
-# A team of four (one leader, three followers) on four_robots through scripts/team_launch.py:
-# every robot's figures, the merged maps, the base station's CPU, one follower per ramp.
-add_test(NAME team_test COMMAND ${PROJECT_SOURCE_DIR}/tests/team_test.sh ${CMAKE_BINARY_DIR})
+# Teams through scripts/team_launch.py, discovered by the base station: four_robots (one
+# leader, three followers) with every robot's own and localization figures, eight_robots (two
+# leaders, six followers) with the localization figures and its real-time factor; both the
+# merged maps, the base station's CPU, one follower per ramp.
+add_test(NAME team_test COMMAND ${PROJECT_SOURCE_DIR}/tests/team_test.sh ${CMAKE_BINARY_DIR} four_robots)
+add_test(NAME team_eight_test COMMAND ${PROJECT_SOURCE_DIR}/tests/team_test.sh ${CMAKE_BINARY_DIR} eight_robots)
+set_tests_properties(team_eight_test PROPERTIES TIMEOUT 1500)
 
 # The leader's pipeline on mezzanine without ROS: odometry ATE and the 2.5D map's figures.
 add_test(NAME leader_map_offline_test

@@ -112,6 +112,18 @@ TEST(ConfigFiles, WithoutDiscoveryTheRobotsAreListed) {
             "base_station params: discovery: wait_for_robots: must not be negative");
 }
 
+TEST(ConfigFiles, TheDrivenRampsAndTheHeightCheckAreReadAndABadValueNamed) {
+  const base_station::BaseStationNodeConfig config = loadBaseStationParams(
+      "localization: {max_height_mismatch_m: 0.5, traversed_ramps: {width_m: 1.5, landing_m: 0.5}}\n");
+  EXPECT_DOUBLE_EQ(config.localization.height_check.max_mismatch_m, 0.5);
+  EXPECT_DOUBLE_EQ(config.localization.traversed_ramps.width_m, 1.5);
+  EXPECT_DOUBLE_EQ(config.localization.traversed_ramps.landing_m, 0.5);
+  EXPECT_EQ(test::inputErrorOf([] { loadBaseStationParams("localization: {traversed_ramps: {width_m: 0}}\n"); }),
+            "base_station params: localization: traversed_ramps: width_m: must be positive, not 0.000000");
+  EXPECT_EQ(test::inputErrorOf([] { loadBaseStationParams("localization: {max_height_mismatch_m: -1}\n"); }),
+            "base_station params: localization: max_height_mismatch_m: must not be negative");
+}
+
 TEST(ConfigFiles, TheCheckpointSectionIsReadAndABadValueNamed) {
   const auto load = [](const std::string& yaml) { return loadBaseStationParams(yaml).checkpoint; };
   const checkpoint::CheckpointConfig checkpoint =

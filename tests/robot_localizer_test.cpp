@@ -187,12 +187,14 @@ TEST_F(RobotLocalizerTest, RestoredLocalizerContinuesExactlyWhileLost) {
                      localizer_.filter().particles(), stateOf(localizer_)});
   }
   // The stretch is as RecoversWhenItsBeliefIsWrong found it: lost at the kidnap, hypotheses
-  // searched, and a verified one reseeding the filter.
+  // searched and verified, and the filter back at the truth (reseeded by a verified one, or on
+  // its own by injection, the verified one then confirming it).
   const auto any = [&](std::size_t from, std::size_t to, auto what) {
     return std::any_of(after.begin() + from, after.begin() + to, what);
   };
   ASSERT_TRUE(any(kKidnap, 40, [](const Snapshot& s) { return s.update.hypotheses > 0; }));
-  ASSERT_TRUE(any(kKidnap, 40, [](const Snapshot& s) { return s.update.verified_reseed; }));
+  ASSERT_TRUE(after[39].estimate.has_value());
+  ASSERT_LT((after[39].estimate->T_map_base.translation() - truth[39].translation()).norm(), 0.3);
 
   // Saved after any of these steps, restored into a localizer with the map, it continues as the
   // original did.

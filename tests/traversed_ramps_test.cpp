@@ -174,6 +174,21 @@ TEST(TraversedRamps, ALayoutRoundTrips) {
   EXPECT_THROW(readLayout(short_in), InputError);
 }
 
+TEST(HeightCheck, AMismatchHoldsUntilTheHeightsAgreeAndIsGivenUpAfterAWhile) {
+  HeightCheck check;
+  EXPECT_FALSE(check.mismatch(0.0, 1.21, 1.2));
+  EXPECT_TRUE(check.mismatch(1.0, 2.0, 1.2));  // on C, the estimate still on B
+  EXPECT_TRUE(check.mismatch(3.0, 2.0, 1.2));
+  EXPECT_FALSE(check.mismatch(3.1, 2.0, 2.0));  // a ramp joined them
+  EXPECT_TRUE(check.mismatch(10.0, 0.0, 2.0));
+  EXPECT_TRUE(check.mismatch(70.0, 0.0, 2.0));
+  EXPECT_FALSE(check.mismatch(70.2, 0.0, 2.0));  // 60 s on: a robot without a usable height
+  EXPECT_TRUE(check.gaveUp());
+  EXPECT_FALSE(check.mismatch(80.0, 5.0, 2.0));
+  HeightCheck off({0.0, 60.0});
+  EXPECT_FALSE(off.mismatch(0.0, 5.0, 0.0));
+}
+
 TEST(TraversedRamps, RejectsABadConfig) {
   TraversedRampConfig config;
   config.width_m = 0.0;

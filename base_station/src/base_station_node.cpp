@@ -382,17 +382,21 @@ class BaseStationNode {
     const Pose3 T_robotmap_base = ros_conversions::fromPoseMsg(msg.pose);
     station_->addEstimate(robot, msg.header.stamp.toSec(), T_robotmap_base);
     last_sim_stamp_ = std::max(last_sim_stamp_, msg.header.stamp);
-    if (traversed_) traceRamps(robot, T_robotmap_base);
-  }
-
-  /// The robot's own height estimate, moved into `map`, against the merged levels' floors: a
-  /// ramp it drove goes into every localizer's layout at once.
-  void traceRamps(const std::string& robot, const Pose3& T_robotmap_base) {
+    // The robot's own position in `map`: the ramps it drives, and a check of its localization.
     const std::optional<Pose3> T_map_robotmap = station_->robotPose(robot);
     if (!T_map_robotmap) return;
+    const Vector3 p_map = (*T_map_robotmap * T_robotmap_base).translation();
+    if (const auto localizer = localizers_.find(robot); localizer != localizers_.end()) {
+      localizer->second->setOwnHeight(msg.header.stamp.toSec(), p_map.z());
+    }
+    if (traversed_) traceRamps(robot, p_map);
+  }
+
+  /// The robot's own position estimate in `map` against the merged levels' floors: a ramp it
+  /// drove goes into every localizer's layout at once.
+  void traceRamps(const std::string& robot, const Vector3& p_map) {
     const std::vector<LevelFloor> floors = knownFloors();
-    const std::optional<std::size_t> found =
-        traversed_->addPosition(robot, (*T_map_robotmap * T_robotmap_base).translation(), floors);
+    const std::optional<std::size_t> found = traversed_->addPosition(robot, p_map, floors);
     if (!found) return;
     const Ramp& ramp = traversed_->ramps()[*found];
     ROS_INFO("base_station: %s drove a ramp from level %d to level %d, (%.2f, %.2f) to (%.2f, %.2f) "

@@ -17,6 +17,10 @@ void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& co
   reader.get("publish_tf", config.publish_tf);
   reader.get("global_without_start_pose", config.global_without_start_pose);
   reader.getSection("localizer", config.localizer, loadRobotLocalizerConfig);
+  reader.get("max_height_mismatch_m", config.height_check.max_mismatch_m);
+  reader.get("height_mismatch_give_up_s", config.height_check.give_up_s);
+  if (!(config.height_check.max_mismatch_m >= 0.0)) reader.fail("max_height_mismatch_m", "must not be negative");
+  if (!(config.height_check.give_up_s > 0.0)) reader.fail("height_mismatch_give_up_s", "must be positive");
   reader.getSection("traversed_ramps", config.traversed_ramps, [](ConfigReader& section, TraversedRampConfig& ramps) {
     section.get("enabled", ramps.enabled);
     section.get("on_level_tolerance_m", ramps.on_level_tolerance_m);
@@ -27,20 +31,9 @@ void loadLocalizationNodeConfig(ConfigReader& reader, LocalizationNodeConfig& co
     section.get("max_length_m", ramps.max_length_m);
     section.get("min_straightness", ramps.min_straightness);
     section.rejectUnknownKeys();
-    const auto positive = [&section](const char* key, double value) {
-      if (!(value > 0.0) || !std::isfinite(value)) section.fail(key, "must be positive");
-    };
-    positive("on_level_tolerance_m", ramps.on_level_tolerance_m);
-    positive("landing_m", ramps.landing_m);
-    positive("width_m", ramps.width_m);
-    positive("min_slope_deg", ramps.min_slope_deg);
-    positive("max_length_m", ramps.max_length_m);
-    if (!(ramps.max_slope_deg > ramps.min_slope_deg && ramps.max_slope_deg < 90.0)) {
-      section.fail("max_slope_deg", "must lie between min_slope_deg and 90");
-    }
-    if (!(ramps.min_straightness > 0.0 && ramps.min_straightness <= 1.0)) {
-      section.fail("min_straightness", "must lie in (0, 1]");
-    }
+    checkTraversedRampConfig(ramps, [&section](const char* key, const std::string& problem) {
+      section.fail(key, problem);
+    });
   });
   reader.rejectUnknownKeys();
   if (!(config.observation.max_range_m > 0.0)) reader.fail("max_range_m", "must be positive");

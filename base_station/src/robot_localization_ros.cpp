@@ -44,6 +44,7 @@ RobotLocalizationRos::RobotLocalizationRos(ros::NodeHandle& nh, const std::strin
       tf_buffer_(tf_buffer),
       tf_broadcaster_(tf_broadcaster),
       localizer_(config.localization.localizer, layout),
+      height_check_(config.localization.height_check),
       on_consumed_(std::move(on_consumed)) {
   const std::string ns = "/" + robot + "/";
   // Deep queues, as the follower's: lockstep waits for every scan to be consumed.
@@ -209,10 +210,11 @@ void RobotLocalizationRos::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
 void RobotLocalizationRos::processReady() {
   for (const follower::SyncedScan& input : sync_.popReady()) {
     const auto start = std::chrono::steady_clock::now();
-    const Observation observation = observationFromScan(input.scan, input.attitude, *T_base_lidar_,
-                                                        config_.localization.observation);
+    Observation observation = observationFromScan(input.scan, input.attitude, *T_base_lidar_,
+                                                  config_.localization.observation);
     // The filter runs on horizontal odometry ("hodom"); tf map -> odom uses the raw one.
     const Pose2 T_hodom_base = horizontal_odometry_.update(input.T_odom_base, input.attitude.pitch_rad);
+    checkOwnHeight(input.scan.stamp_s, T_hodom_base, observation);
     const RobotLocalizerUpdate result = localizer_.update(input.scan.stamp_s, T_hodom_base, observation);
     const ros::Time stamp(input.scan.stamp_s);
     if (result.filter.status == UpdateStatus::kNonFiniteOdometry ||
@@ -234,6 +236,30 @@ void RobotLocalizationRos::processReady() {
                              std::chrono::steady_clock::now() - start).count()});
     publish(stamp, input, T_hodom_base);
     consumed(stamp);
+  }
+}
+
+// A robot that climbed onto a floor no known ramp joins yet sees that floor, not the one its
+// estimate is on: odometry alone until a ramp (a leader's, or the one it drove) joins them.
+void RobotLocalizationRos::checkOwnHeight(double stamp_s, const Pose2& T_hodom_base,
+                                          Observation& observation) {
+  if (!own_height_ || observation.endpoints_in_base.empty() ||
+      std::abs(own_height_->first - stamp_s) > 1.0) {
+    return;
+  }
+  const std::optional<Pose3> estimate = localizer_.poseInMap(T_hodom_base);
+  if (!estimate) return;
+  const bool gave_up = height_check_.gaveUp();
+  if (height_check_.mismatch(stamp_s, own_height_->second, estimate->translation().z())) {
+    ROS_INFO_THROTTLE(5.0, "[%s] localization: its own height %.2f m is %.2f m off its estimate's "
+                      "(%.2f m): odometry only until a ramp joins the two", robot_.c_str(),
+                      own_height_->second, own_height_->second - estimate->translation().z(),
+                      estimate->translation().z());
+    observation.endpoints_in_base.clear();
+  } else if (height_check_.gaveUp() && !gave_up) {
+    ROS_WARN("[%s] localization: its own height disagreed with its estimate's for %.0f s: taken "
+             "as no height estimate, not checked again", robot_.c_str(),
+             config_.localization.height_check.give_up_s);
   }
 }
 

@@ -47,6 +47,8 @@ class RobotLocalizationRos {
   void setLayout(LevelLayout layout);
   /// The robot's known start pose in `map` (from <robot>/initial_pose): the filter starts there.
   void setStartPose(const Pose3& T_map_base);
+  /// The robot's own height estimate in `map` at `stamp_s` (its pose moved by its placement).
+  void setOwnHeight(double stamp_s, double z_m) { own_height_ = {stamp_s, z_m}; }
   /// The stamp of the newest scan consumed (localized, or skipped with a warning).
   std::optional<ros::Time> lastConsumedStamp() const { return last_consumed_; }
   bool scanConnected() const { return scan_sub_.getNumPublishers() > 0; }
@@ -66,6 +68,7 @@ class RobotLocalizationRos {
   bool lookUpLidarMount(const std::string& lidar_frame);
   void processReady();
   void consumed(const ros::Time& stamp);
+  void checkOwnHeight(double stamp_s, const Pose2& T_hodom_base, Observation& observation);
   void publish(const ros::Time& stamp, const follower::SyncedScan& input,
                const Pose2& T_hodom_base);
   LevelId levelAt(double z_m) const;
@@ -77,6 +80,8 @@ class RobotLocalizationRos {
   tf2_ros::Buffer& tf_buffer_;
   tf2_ros::TransformBroadcaster& tf_broadcaster_;
   RobotLocalizer localizer_;
+  std::optional<std::pair<double, double>> own_height_;  // (stamp [s], z in map [m])
+  HeightCheck height_check_;
   follower::ScanSynchronizer sync_;
   follower::GyroYawIntegrator gyro_yaw_;
   HorizontalOdometry horizontal_odometry_;

@@ -135,7 +135,11 @@ RobotLocalizerUpdate RobotLocalizer::update(double stamp_s, const Pose2& T_odom_
                               std::abs(stamp_s - *hypotheses_stamp_s_) >= config_.relocalize_period_s)) {
       searchHypotheses();
     }
-    if (const auto verified = scoreTracks(T_odom_base, observation)) {
+    const std::optional<Track> verified = scoreTracks(T_odom_base, observation);
+    if (verified && agrees(*verified)) {
+      // Verified where the filter is (a level still being mapped fits worse than usual): nothing
+      // to correct, and the kept track stops the searches until it stops fitting.
+    } else if (verified) {
       const Eigen::Vector3d std(config_.mcl.hypothesis_std_xy_m, config_.mcl.hypothesis_std_xy_m,
                                 config_.mcl.hypothesis_std_yaw_rad);
       mcl_.setInitialPose(verified->now(T_odom_base), std.cwiseAbs2().asDiagonal(),

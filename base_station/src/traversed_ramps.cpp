@@ -65,26 +65,28 @@ Ramp readRamp(bytes::Reader& in) {
 
 }  // namespace
 
-TraversedRamps::TraversedRamps(TraversedRampConfig config) : config_(config) {
-  const auto positive = [](const char* key, double value) {
-    if (!(value > 0.0) || !std::isfinite(value)) {
-      throw InputError(std::string("traversed ramps: ") + key + " must be positive and finite, not " +
-                       std::to_string(value));
-    }
+void checkTraversedRampConfig(const TraversedRampConfig& config,
+                              const std::function<void(const char*, const std::string&)>& fail) {
+  const auto positive = [&fail](const char* key, double value) {
+    if (!(value > 0.0) || !std::isfinite(value)) fail(key, "must be positive, not " + std::to_string(value));
   };
-  positive("on_level_tolerance_m", config_.on_level_tolerance_m);
-  positive("width_m", config_.width_m);
-  positive("min_slope_deg", config_.min_slope_deg);
-  positive("max_length_m", config_.max_length_m);
-  positive("landing_m", config_.landing_m);
-  if (!(config_.max_slope_deg > config_.min_slope_deg && config_.max_slope_deg < 90.0)) {
-    throw InputError("traversed ramps: max_slope_deg must lie between min_slope_deg and 90, not " +
-                     std::to_string(config_.max_slope_deg));
+  positive("on_level_tolerance_m", config.on_level_tolerance_m);
+  positive("landing_m", config.landing_m);
+  positive("width_m", config.width_m);
+  positive("min_slope_deg", config.min_slope_deg);
+  positive("max_length_m", config.max_length_m);
+  if (!(config.max_slope_deg > config.min_slope_deg && config.max_slope_deg < 90.0)) {
+    fail("max_slope_deg", "must lie between min_slope_deg and 90, not " + std::to_string(config.max_slope_deg));
   }
-  if (!(config_.min_straightness > 0.0 && config_.min_straightness <= 1.0)) {
-    throw InputError("traversed ramps: min_straightness must lie in (0, 1], not " +
-                     std::to_string(config_.min_straightness));
+  if (!(config.min_straightness > 0.0 && config.min_straightness <= 1.0)) {
+    fail("min_straightness", "must lie in (0, 1], not " + std::to_string(config.min_straightness));
   }
+}
+
+TraversedRamps::TraversedRamps(TraversedRampConfig config) : config_(config) {
+  checkTraversedRampConfig(config_, [](const char* key, const std::string& problem) {
+    throw InputError(std::string("traversed ramps: ") + key + ": " + problem);
+  });
 }
 
 std::optional<std::size_t> TraversedRamps::addPosition(const std::string& robot, const Vector3& p_map,
@@ -237,6 +239,20 @@ void TraversedRamps::load(bytes::Reader& in) {
   }
   ramps_ = std::move(ramps);
   tracks_ = std::move(tracks);
+}
+
+bool HeightCheck::mismatch(double stamp_s, double own_z_m, double estimate_z_m) {
+  if (gave_up_ || !(config_.max_mismatch_m > 0.0)) return false;
+  if (!(std::abs(own_z_m - estimate_z_m) > config_.max_mismatch_m)) {
+    first_mismatch_s_.reset();
+    return false;
+  }
+  if (!first_mismatch_s_) first_mismatch_s_ = stamp_s;
+  if (stamp_s - *first_mismatch_s_ > config_.give_up_s) {
+    gave_up_ = true;
+    return false;
+  }
+  return true;
 }
 
 void writeLayout(bytes::Writer& out, const LevelLayout& layout) {

@@ -36,6 +36,10 @@ struct LocalizationNodeConfig {
   /// Section `traversed_ramps`: where a robot drove from one floor to another, its particles
   /// may change level too, until a leader's map holds the ramp. Not with level_layout_file.
   TraversedRampConfig traversed_ramps;
+  /// Keys max_height_mismatch_m, height_mismatch_give_up_s: a robot whose own height is this far
+  /// off its estimate's floor is localized by odometry alone (no scan weighting, no search)
+  /// until a ramp joins the two (HeightCheck).
+  HeightCheckConfig height_check;
 };
 
 using checkpoint::CheckpointConfig;

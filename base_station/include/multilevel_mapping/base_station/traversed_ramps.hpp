@@ -9,6 +9,7 @@
 #include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -32,6 +33,10 @@ struct TraversedRampConfig {
   /// The climb's straight-line run over the path driven along it, at least: a ramp is straight.
   double min_straightness = 0.9;
 };
+
+/// Calls fail(key, problem) for each bad value (the first, when fail throws).
+void checkTraversedRampConfig(const TraversedRampConfig& config,
+                              const std::function<void(const char*, const std::string&)>& fail);
 
 /// A level the robot may be on: its id and floor height in `map` [m].
 struct LevelFloor {
@@ -75,6 +80,29 @@ class TraversedRamps {
   TraversedRampConfig config_;
   std::map<std::string, Track> tracks_;
   std::vector<Ramp> ramps_;
+};
+
+/// Whether a robot's own height estimate (its pose, in `map`) disagrees with the height of its
+/// localization estimate: then it has climbed onto a floor that no known ramp joins yet, and its
+/// scans, weighed against the map of the floor it left, would pull the estimate to a look-alike
+/// there. A robot whose own height disagrees for longer than give_up_s is taken to have no
+/// height estimate of its use (a planar robot reporting z = 0) and is not checked again.
+struct HeightCheckConfig {
+  double max_mismatch_m = 0.3;  ///< more than this apart: a mismatch; 0: no check [m]
+  double give_up_s = 60.0;      ///< [s]
+};
+
+class HeightCheck {
+ public:
+  explicit HeightCheck(HeightCheckConfig config = {}) : config_(config) {}
+  /// True while the two heights disagree (and the check has not given up).
+  bool mismatch(double stamp_s, double own_z_m, double estimate_z_m);
+  bool gaveUp() const { return gave_up_; }
+
+ private:
+  HeightCheckConfig config_;
+  std::optional<double> first_mismatch_s_;
+  bool gave_up_ = false;
 };
 
 /// A layout's levels (outlines included) and ramps, for a checkpoint; readLayout throws
