@@ -31,7 +31,6 @@
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
-#include <ros/names.h>
 #include <ros/ros.h>
 #include <std_msgs/Header.h>
 #include <std_msgs/String.h>
@@ -222,7 +221,7 @@ class BaseStationNode {
     const std::string from = std::string(team::kMembersTopic) + " from " +
                              (msg.node.empty() ? std::string("a node without a name") : msg.node);
     std::string problem;
-    if (msg.robot.empty() || msg.robot.front() == '/' || !ros::names::validate(msg.robot, problem)) {
+    if (!team::isRobotName(msg.robot, &problem)) {
       ROS_ERROR("base_station: %s: robot '%s' is not a namespace without its leading slash%s%s: "
                 "ignored", from.c_str(), msg.robot.c_str(), problem.empty() ? "" : ": ",
                 problem.c_str());
@@ -418,11 +417,13 @@ class BaseStationNode {
   /// Every localizer's layout: the mapped one (a leader's ramps or the world file's) with the
   /// driven ramps that no mapped ramp lies at.
   void publishLayout() {
-    LevelLayout layout = traversed_ ? withRampsAdded(mapped_layout_, traversed_->ramps(), knownFloors())
-                                    : mapped_layout_;
     ramp_goals_->setKnownRamps(mapped_layout_.ramps);
-    layout_ = layout;  // for the localizers of robots that join later
-    for (auto& [name, localizer] : localizers_) localizer->setLayout(layout);
+    layout_ = combinedLayout();  // also for the localizers of robots that join later
+    for (auto& [name, localizer] : localizers_) localizer->setLayout(layout_);
+  }
+
+  LevelLayout combinedLayout() const {
+    return traversed_ ? withRampsAdded(mapped_layout_, traversed_->ramps(), knownFloors()) : mapped_layout_;
   }
 
   // A linked robot's uplink of the frame at `stamp` was delivered (its packets applied): for
@@ -729,7 +730,7 @@ class BaseStationNode {
         LevelLayout mapped = readLayout(in);
         *traversed_ = std::move(traversed);
         mapped_layout_ = std::move(mapped);
-        layout_ = withRampsAdded(mapped_layout_, traversed_->ramps(), knownFloors());
+        layout_ = combinedLayout();
       });
     }
     for (auto& [robot, localizer] : localizers_) {
@@ -786,8 +787,7 @@ class BaseStationNode {
     for (std::size_t i = bytes::readCount(in, 10, "robots"); i > 0; --i) {
       Member member;
       member.robot = in.str(256);
-      std::string problem;
-      if (member.robot.empty() || member.robot.front() == '/' || !ros::names::validate(member.robot, problem)) {
+      if (!team::isRobotName(member.robot, nullptr)) {
         in.fail("robot '" + member.robot + "' is not a namespace");
       }
       member.leader = in.u8() != 0;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <multilevel_mapping/TeamMember.h>
+#include <ros/names.h>
 #include <ros/ros.h>
 
 #include <string>
@@ -17,6 +18,15 @@ inline std::string robotOfNamespace(const ros::NodeHandle& nh) {
   std::string ns = nh.getNamespace();
   while (!ns.empty() && ns.front() == '/') ns.erase(0, 1);
   return ns;
+}
+
+/// Whether `robot` can be a robot's name: a valid ROS name without the leading slash (why not in
+/// `*problem`, when ROS says).
+inline bool isRobotName(const std::string& robot, std::string* problem) {
+  std::string why;
+  const bool ok = !robot.empty() && robot.front() != '/' && ros::names::validate(robot, why);
+  if (problem != nullptr) *problem = why;
+  return ok;
 }
 
 /// Announces `nh`'s robot in `role` (TeamMember::LEADER or FOLLOWER); keep the publisher for as
