@@ -71,6 +71,7 @@ TEST(RampTrackerState, ALoadedTrackerGoesOnAlike) {
     EXPECT_EQ(a.sightings.size(), b.sightings.size());
     EXPECT_EQ(a.entrances_on_floor, b.entrances_on_floor);
     EXPECT_EQ(a.confirmed, b.confirmed);
+    EXPECT_EQ(a.merged_into, b.merged_into);
   }
   EXPECT_EQ(stateOf(loaded), stateOf(tracker));
 }
@@ -89,6 +90,25 @@ TEST(RampTrackerState, ACutOrCorruptStateThrowsAndChangesNothing) {
   bad[8] = 5;
   bytes::Reader in(bad, "corrupt state");
   EXPECT_THROW(target.loadState(in), InputError);
+  EXPECT_EQ(stateOf(target), before);
+
+  // The first ramp merged into itself (its merged_into, the ramp's last 4 bytes, before the
+  // second ramp's id 1): a ramp merges only into an older one.
+  bad = state;
+  const std::size_t second = [&] {
+    for (std::size_t i = 8 + 4; i + 4 <= bad.size(); ++i) {
+      if (bad[i] == 0xff && bad[i + 1] == 0xff && bad[i + 2] == 0xff && bad[i + 3] == 0xff &&
+          i + 8 <= bad.size() && bad[i + 4] == 1 && bad[i + 5] == 0 && bad[i + 6] == 0 &&
+          bad[i + 7] == 0) {
+        return i;
+      }
+    }
+    return std::size_t{0};
+  }();
+  ASSERT_NE(second, 0u);
+  bad[second] = bad[second + 1] = bad[second + 2] = bad[second + 3] = 0;
+  bytes::Reader merged(bad, "corrupt state");
+  EXPECT_THROW(target.loadState(merged), InputError);
   EXPECT_EQ(stateOf(target), before);
 }
 

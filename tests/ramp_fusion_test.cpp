@@ -104,6 +104,30 @@ TEST(RampFusion, PutsBothEndsOnKnownFloors) {
   EXPECT_NEAR(down.ramp.slope_rad / kDeg, std::atan(0.8 / 5.0) / kDeg, 1.0);
 }
 
+// A level's height says nothing of where the level lies. Looking down the ramp from the
+// platform, a level at 0.4 m (somewhere else) is within reach of the lowest points seen (0.48
+// m), but the scan shows no floor at 0.4 m beyond them: the foot stays where the points end.
+// Standing on the ramp (no floor under the robot), the floor at 0 m in front of the foot is in
+// the scan, and the foot goes onto it.
+TEST(RampFusion, PutsAnEndOnAnotherLevelsHeightOnlyWhereTheScanShowsThatFloor) {
+  const Scene above(makePose3(Vector3(13.0, 6.0, 0.8), 0, 0, M_PI));
+  const RampFusionResult down = fuseRampDetection(above.rampBox(), above.camera, above.T_map_optical,
+                                                  above.points, KnownFloors{0.8, {0.0, 0.4}}, {});
+  ASSERT_TRUE(down.accepted) << down.rejection;
+  EXPECT_FALSE(down.ramp.foot_on_floor);
+  EXPECT_GT(down.ramp.foot.z(), 0.42);
+  EXPECT_TRUE(down.ramp.top_on_floor);  // the floor under the robot needs no more
+
+  const Scene on_ramp(makePose3(Vector3(3.5, 6.2, 0.0), 0, 0, 0.05));
+  const RampFusionResult up = fuseRampDetection(on_ramp.rampBox(), on_ramp.camera,
+                                                on_ramp.T_map_optical, on_ramp.points,
+                                                KnownFloors{std::nullopt, {0.0, 0.8}}, {});
+  ASSERT_TRUE(up.accepted) << up.rejection;
+  EXPECT_TRUE(up.ramp.foot_on_floor);
+  EXPECT_NEAR(up.ramp.foot.z(), 0.0, 0.02);
+  EXPECT_LT((up.ramp.foot.head<2>() - Vector2(6.0, 6.0)).norm(), 0.15);
+}
+
 TEST(RampFusion, RejectsBoxesWithoutAnInclinedWalkablePlane) {
   const Scene scene(makePose3(Vector3(2.0, 6.0, 0.0), 0, 0, 0.0));
   const RampFusionConfig config;
@@ -180,6 +204,48 @@ TEST(RampTracker, JoinsTheTwoEndsOfARamp) {
   FusedRamp far_on = sighting(34.0, 18.0, M_PI / 2);
   far_on.top = Vector3(34.0, 20.0, 0.5);
   EXPECT_EQ(tracker.add(far_on).id, 3);
+}
+
+// Seen from its top first, then once badly (1.2 m aside: a ramp of its own), then from its
+// foot: the foot's sighting joins the first, whose estimate then reaches the second, and the
+// two are one ramp.
+TEST(RampTracker, MergesTwoRampsThatTurnOutToBeOne) {
+  RampTracker tracker(1.5, 3);
+  FusedRamp from_above = sighting(34.0, 11.8, M_PI / 2, false);
+  from_above.top = Vector3(34.0, 14.0, 1.2);
+  FusedRamp aside = sighting(32.8, 7.4, M_PI / 2);
+  aside.top = Vector3(32.8, 8.9, 0.26);
+  FusedRamp from_below = sighting(34.0, 7.2, M_PI / 2);
+  from_below.top = Vector3(34.0, 8.9, 0.3);
+  EXPECT_EQ(tracker.add(from_above).id, 0);
+  EXPECT_EQ(tracker.add(aside).id, 1);
+  EXPECT_EQ(tracker.distinctRamps(), 2u);
+  const RampTracker::Update joined = tracker.add(from_below);
+  EXPECT_EQ(joined.id, 0);
+  EXPECT_EQ(tracker.distinctRamps(), 1u);
+  ASSERT_EQ(tracker.ramps().size(), 2u);
+  EXPECT_EQ(tracker.ramps()[1].merged_into, 0);
+  EXPECT_EQ(tracker.ramps()[0].sightings.size(), 3u);
+  EXPECT_EQ(tracker.ramps()[0].entrances_on_floor, 2);
+  // The merged ramp takes no more sightings; the third entrance on a floor confirms ramp 0.
+  const RampTracker::Update third = tracker.add(aside);
+  EXPECT_EQ(third.id, 0);
+  EXPECT_TRUE(third.confirmed_now);
+}
+
+// A box over part of a ramp gives a narrow patch whose centre lies off the ramp's: the ends
+// come from the sightings of about the usual width.
+TEST(RampTracker, TakesTheEndsFromSightingsOfTheUsualWidth) {
+  RampTracker tracker(1.5, 3);
+  FusedRamp part = sighting(6.6, 9.5, M_PI / 2);
+  part.width_m = 0.9;
+  tracker.add(part);
+  tracker.add(sighting(6.0, 9.5, M_PI / 2));
+  const RampTracker::Update third = tracker.add(sighting(6.1, 9.6, M_PI / 2));
+  ASSERT_TRUE(third.confirmed_now);
+  // The median of 6.0 and 6.1 (the lower of the two), not of 6.6, 6.0 and 6.1.
+  EXPECT_NEAR(third.entrance.translation().x(), 6.0, 1e-12);
+  EXPECT_NEAR(third.entrance.translation().y(), 9.5, 1e-12);
 }
 
 // Seen from its top, a ramp is entered at the top, heading down it.

@@ -240,21 +240,22 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
       if (fused.ramp.entranceOnFloor()) {
         tally.entrance_error_m.push_back((fused.ramp.entrance().translation() - entrance).norm());
       }
+      const leader::RampTracker::Update update = tracker.add(fused.ramp);
+      if (update.confirmed_now && !tally.confirmed_s) {
+        tally.confirmed_s = frame.stamp_s;
+        tally.goal_error_m = (update.entrance.translation() - entrance).norm();
+      }
       if (options.verbose) {
         const Vector3 at = frame.T_world_base.translation();
         std::fprintf(stderr, "%.1f s at (%.2f %.2f %.2f): %s foot (%.2f %.2f %.2f)%s top (%.2f %.2f "
-                     "%.2f)%s entrance at %s, error %.3f m, slope %.2f deg, %d points\n",
+                     "%.2f)%s entrance at %s, error %.3f m, slope %.2f deg, %.2f m wide, %d points, track %d%s\n",
                      frame.stamp_s, at.x(), at.y(), at.z(), ramp.name.c_str(), fused.ramp.foot.x(),
                      fused.ramp.foot.y(), fused.ramp.foot.z(), fused.ramp.foot_on_floor ? " on floor" : "",
                      fused.ramp.top.x(), fused.ramp.top.y(), fused.ramp.top.z(),
                      fused.ramp.top_on_floor ? " on floor" : "", fused.ramp.entrance_at_top ? "top" : "foot",
                      (fused.ramp.entrance().translation() - entrance).norm(),
-                     fused.ramp.slope_rad * 180.0 / M_PI, fused.ramp.inliers);
-      }
-      const leader::RampTracker::Update update = tracker.add(fused.ramp);
-      if (update.confirmed_now && !tally.confirmed_s) {
-        tally.confirmed_s = frame.stamp_s;
-        tally.goal_error_m = (update.entrance.translation() - entrance).norm();
+                     fused.ramp.slope_rad * 180.0 / M_PI, fused.ramp.width_m, fused.ramp.inliers, update.id,
+                     update.confirmed_now ? " (confirmed)" : "");
       }
     }
   }
@@ -263,7 +264,7 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
   std::printf("  \"detector_recall\": %s,\n  \"detections\": %d,\n  \"rejected_by_lidar\": %d,\n"
               "  \"fused_matching_no_ramp\": %d,\n  \"tracked_ramps\": %zu,\n  \"ramps\": {\n",
               number(scored_boxes ? static_cast<double>(found_boxes) / scored_boxes : NAN).c_str(),
-              detections, rejected, unmatched, tracker.ramps().size());
+              detections, rejected, unmatched, tracker.distinctRamps());
   for (std::size_t r = 0; r < world.ramps.size(); ++r) {
     const RampTally& t = tallies[r];
     std::printf("    \"%s\": {\"first_found_s\": %s, \"goal_sent_s\": %s, \"goal_error_m\": %s, "

@@ -207,16 +207,49 @@ RampFusionResult fuseRampDetection(const RampDetection& detection, const Pinhole
   // highest known floor from floor_snap_m below its lowest points to just above them, the top
   // where it meets the lowest known floor from just below its highest points to floor_snap_m
   // above. A floor farther off may be another level's at that height, not the ramp's end.
-  constexpr double kJustM = 0.05;
+  //
+  // A level's height is known, not where the level lies: a ramp seen from its top may pass the
+  // height of a platform elsewhere. So an end goes onto a floor other than the robot's own that
+  // the LiDAR could see (kGrazingM or more below the camera) only when the scan shows that
+  // floor beyond the end: kMinFloorPoints points from kGapM to kSeenFloorM past it, across the
+  // ramp's width, within inlier_distance_m of the floor's height and nearer it than the plane.
+  constexpr double kJustM = 0.05, kGrazingM = 0.3;
+  const double camera_height = T_map_optical.translation().z();
+  const auto floorSeenBeyond = [&](double s_end, double height, double outward) {
+    constexpr double kGapM = 0.3, kSeenFloorM = 2.0;
+    constexpr int kMinFloorPoints = 3;
+    const double half_width = 0.5 * (t_max - t_min);
+    int count = 0;
+    for (const Eigen::Vector3f& point : points_in_map) {
+      const Vector3 p = point.cast<double>();
+      const double beyond = outward * (p.head<2>().dot(up) - s_end);
+      if (beyond < kGapM || beyond > kSeenFloorM) continue;
+      if (std::abs(p.head<2>().dot(across) - t_mid) > half_width) continue;
+      const double to_floor = std::abs(p.z() - height);
+      if (to_floor < config.inlier_distance_m &&
+          to_floor < std::abs(p.z() - plane.heightAt(p.x(), p.y()))) {
+        ++count;
+      }
+      if (count >= kMinFloorPoints) return true;
+    }
+    return false;
+  };
+  const auto usable = [&](double h, double s_end, double end_height, double outward) {
+    if (floors.under_robot && std::abs(h - *floors.under_robot) < 1e-6) return true;
+    // Not below the camera by a clear margin: seen edge-on at best, its height must do.
+    if (h >= camera_height - kGrazingM) return true;
+    return floorSeenBeyond(s_end + (h - end_height) / std::tan(slope), h, outward);
+  };
   std::optional<double> foot_floor, top_floor;
   const double foot_height = at(s_foot).z(), top_height = at(s_top).z();
   for (const double h : floor_heights_m) {
     if (h <= foot_height + kJustM && h >= foot_height - config.floor_snap_m &&
-        (!foot_floor || h > *foot_floor)) {
+        (!foot_floor || h > *foot_floor) && usable(h, s_foot, foot_height, -1.0)) {
       foot_floor = h;
     }
     if (h >= top_height - kJustM && h <= top_height + config.floor_snap_m &&
-        h > foot_height + 0.1 && (!top_floor || h < *top_floor)) {
+        h > foot_height + 0.1 && (!top_floor || h < *top_floor) &&
+        usable(h, s_top, top_height, 1.0)) {
       top_floor = h;
     }
   }
@@ -269,8 +302,18 @@ Vector3 medianEnd(const std::vector<FusedRamp>& sightings, bool top) {
 
 FusedRamp estimateOf(const std::vector<FusedRamp>& sightings) {
   FusedRamp estimate = sightings.back();
-  estimate.foot = medianEnd(sightings, false);
-  estimate.top = medianEnd(sightings, true);
+  // The ends from the sightings as wide as most (within 25 % of the median width): a box over
+  // part of the ramp gives a narrow patch whose centre line lies off the ramp's, and one that
+  // took in a floor beside it a wide one.
+  std::vector<double> all_widths;
+  for (const FusedRamp& s : sightings) all_widths.push_back(s.width_m);
+  const double typical_width = quantile(all_widths, 0.5);
+  std::vector<FusedRamp> typical;
+  for (const FusedRamp& s : sightings) {
+    if (std::abs(s.width_m - typical_width) <= 0.25 * typical_width) typical.push_back(s);
+  }
+  estimate.foot = medianEnd(typical, false);
+  estimate.top = medianEnd(typical, true);
   std::vector<double> slopes, widths;
   Vector2 heading = Vector2::Zero();
   for (const FusedRamp& s : sightings) {
@@ -296,38 +339,46 @@ double distanceToSegment(const Vector2& p, const Vector2& a, const Vector2& b) {
 
 constexpr double kMaxCollinearGapM = 3.0;
 
+double RampTracker::matchDistance(const FusedRamp& sighting, const FusedRamp& estimate) const {
+  constexpr double kNoMatch = std::numeric_limits<double>::infinity();
+  const double turn = std::remainder(sighting.yaw_rad - estimate.yaw_rad, 2.0 * M_PI);
+  if (std::abs(turn) > 30.0 * M_PI / 180.0) return kNoMatch;
+  const Vector2 a = estimate.foot.head<2>(), b = estimate.top.head<2>();
+  double d = std::min(distanceToSegment(sighting.foot.head<2>(), a, b),
+                      distanceToSegment(sighting.top.head<2>(), a, b));
+  // Seen from its two ends, a ramp gives two stretches of one line that need not overlap.
+  const Vector2 dir(std::cos(estimate.yaw_rad), std::sin(estimate.yaw_rad));
+  const Vector2 normal(-dir.y(), dir.x());
+  const double lateral = std::max(std::abs((sighting.foot.head<2>() - a).dot(normal)),
+                                  std::abs((sighting.top.head<2>() - a).dot(normal)));
+  const double gap = std::max({0.0, (sighting.foot.head<2>() - b).dot(dir),
+                               (a - sighting.top.head<2>()).dot(dir)});
+  if (lateral < 0.5 * match_m_ && gap < kMaxCollinearGapM) d = std::min(d, lateral);
+  return d < match_m_ ? d : kNoMatch;
+}
+
 RampTracker::RampTracker(double match_m, int confirmations)
     : match_m_(match_m), confirmations_(std::max(1, confirmations)) {}
 
 RampTracker::Update RampTracker::add(const FusedRamp& sighting) {
   Ramp* match = nullptr;
-  double best = match_m_;
+  double best = std::numeric_limits<double>::infinity();
   for (Ramp& ramp : ramps_) {
-    const double turn = std::remainder(sighting.yaw_rad - ramp.estimate.yaw_rad, 2.0 * M_PI);
-    if (std::abs(turn) > 30.0 * M_PI / 180.0) continue;
-    const Vector2 a = ramp.estimate.foot.head<2>(), b = ramp.estimate.top.head<2>();
-    double d = std::min(distanceToSegment(sighting.foot.head<2>(), a, b),
-                        distanceToSegment(sighting.top.head<2>(), a, b));
-    // Seen from its two ends, a ramp gives two stretches of one line that need not overlap.
-    const Vector2 dir(std::cos(ramp.estimate.yaw_rad), std::sin(ramp.estimate.yaw_rad));
-    const Vector2 normal(-dir.y(), dir.x());
-    const double lateral = std::max(std::abs((sighting.foot.head<2>() - a).dot(normal)),
-                                    std::abs((sighting.top.head<2>() - a).dot(normal)));
-    const double gap = std::max({0.0, (sighting.foot.head<2>() - b).dot(dir),
-                                 (a - sighting.top.head<2>()).dot(dir)});
-    if (lateral < 0.5 * match_m_ && gap < kMaxCollinearGapM) d = std::min(d, lateral);
+    if (ramp.merged_into >= 0) continue;
+    const double d = matchDistance(sighting, ramp.estimate);
     if (d < best) {
       best = d;
       match = &ramp;
     }
   }
   if (!match) {
-    ramps_.push_back(Ramp{static_cast<int>(ramps_.size()), sighting, {}, 0, false});
+    ramps_.push_back(Ramp{static_cast<int>(ramps_.size()), sighting, {}, 0, false, -1});
     match = &ramps_.back();
   }
   match->sightings.push_back(sighting);
   match->estimate = estimateOf(match->sightings);
   match->entrances_on_floor += sighting.entranceOnFloor() ? 1 : 0;
+  match = &mergeInto(*match);
   Update update{match->id, false, Pose2::Identity()};
   if (!match->confirmed && match->entrances_on_floor >= confirmations_) {
     match->confirmed = true;
@@ -337,6 +388,41 @@ RampTracker::Update RampTracker::add(const FusedRamp& sighting) {
     update.entrance = entrance.entrance();
   }
   return update;
+}
+
+std::size_t RampTracker::distinctRamps() const {
+  return static_cast<std::size_t>(std::count_if(
+      ramps_.begin(), ramps_.end(), [](const Ramp& ramp) { return ramp.merged_into < 0; }));
+}
+
+RampTracker::Ramp& RampTracker::mergeInto(Ramp& grown) {
+  // A sighting that moved a ramp's estimate may have made it match another ramp: one ramp
+  // first seen from two places whose views did not overlap. The younger joins the older.
+  int id = grown.id;
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (Ramp& other : ramps_) {
+      Ramp& ramp = ramps_[static_cast<std::size_t>(id)];
+      if (other.id == id || other.merged_into >= 0) continue;
+      if (!std::isfinite(matchDistance(other.estimate, ramp.estimate)) &&
+          !std::isfinite(matchDistance(ramp.estimate, other.estimate))) {
+        continue;
+      }
+      Ramp& older = other.id < id ? other : ramp;
+      Ramp& younger = other.id < id ? ramp : other;
+      older.sightings.insert(older.sightings.end(), younger.sightings.begin(),
+                             younger.sightings.end());
+      older.estimate = estimateOf(older.sightings);
+      older.entrances_on_floor += younger.entrances_on_floor;
+      // A goal sent for either was sent for the ramp.
+      older.confirmed = older.confirmed || younger.confirmed;
+      younger.merged_into = older.id;
+      id = older.id;
+      merged = true;
+      break;
+    }
+  }
+  return ramps_[static_cast<std::size_t>(id)];
 }
 
 }  // namespace mlm::leader

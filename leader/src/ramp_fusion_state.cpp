@@ -11,7 +11,7 @@ namespace mlm::leader {
 namespace {
 
 constexpr std::size_t kFusedRampBytes = 107;  // 11 doubles, 2 ints, 3 flags
-constexpr std::size_t kRampBytes = 4 + kFusedRampBytes + 8 + 4 + 1;
+constexpr std::size_t kRampBytes = 4 + kFusedRampBytes + 8 + 4 + 1 + 4;
 
 void writeVector3(bytes::Writer& out, const Vector3& v) {
   for (int i = 0; i < 3; ++i) out.f64(v[i]);
@@ -64,6 +64,7 @@ void RampTracker::saveState(bytes::Writer& out) const {
     for (const FusedRamp& sighting : ramp.sightings) writeFusedRamp(out, sighting);
     out.i32(ramp.entrances_on_floor);
     out.u8(ramp.confirmed);
+    out.i32(ramp.merged_into);
   }
 }
 
@@ -84,6 +85,11 @@ void RampTracker::loadState(bytes::Reader& in) {
       in.fail("a ramp with more entrances on a floor than sightings");
     }
     ramp.confirmed = bytes::readFlag(in, "confirmed");
+    ramp.merged_into = in.i32();
+    // add() merges a ramp only into an older one.
+    if (ramp.merged_into < -1 || ramp.merged_into >= static_cast<int>(r)) {
+      in.fail("a ramp merged into one not older");
+    }
   }
   ramps_ = std::move(ramps);
 }

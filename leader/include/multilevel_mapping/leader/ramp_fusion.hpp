@@ -97,10 +97,13 @@ RampFusionResult fuseRampDetection(const RampDetection& detection, const Pinhole
 /// The ramps seen so far. A sighting heading within 30 deg of a ramp is that ramp when one of
 /// its ends lies within `match_m` (in x-y) of the ramp's estimated centre line, or when it lies
 /// on the line's extension (both ends within match_m / 2 of it, at most 3 m beyond the ramp's
-/// ends: a ramp seen from its foot and from its top); else it starts a new one. A ramp is confirmed at its `confirmations`-th sighting whose entrance lies on a known
-/// floor: only then is it worth sending a robot to. Its estimate is the per-coordinate median of
-/// its sightings' feet (of those on a known floor, when there are such) and tops (likewise),
-/// the median slope and width, and the mean heading.
+/// ends: a ramp seen from its foot and from its top); else it starts a new one. When a sighting
+/// makes a ramp's estimate match another ramp's, the younger is merged into the older (it keeps
+/// its slot and id, with merged_into set, and takes no more sightings). A ramp is confirmed at
+/// its `confirmations`-th sighting whose entrance lies on a known floor: only then is it worth
+/// sending a robot to. Its estimate is the per-coordinate median of its sightings' feet (of
+/// those on a known floor, when there are such) and tops (likewise), the median slope and
+/// width, and the mean heading.
 class RampTracker {
  public:
   struct Ramp {
@@ -109,6 +112,7 @@ class RampTracker {
     std::vector<FusedRamp> sightings;
     int entrances_on_floor = 0;  ///< sightings whose entrance lay on a known floor
     bool confirmed = false;
+    int merged_into = -1;        ///< the older ramp it turned out to be, if any
   };
   struct Update {
     int id = 0;                  ///< the ramp the sighting went to
@@ -118,7 +122,10 @@ class RampTracker {
 
   explicit RampTracker(double match_m = 1.5, int confirmations = 3);
   Update add(const FusedRamp& sighting);
+  /// Every ramp ever started, at the index of its id, merged ones included.
   const std::vector<Ramp>& ramps() const { return ramps_; }
+  /// The ramps not merged into another.
+  std::size_t distinctRamps() const;
 
   /// The ramps with every field, not match_m and confirmations, for a checkpoint
   /// (ramp_fusion_state.cpp): loaded into a tracker of the same settings, it goes on where it
@@ -127,6 +134,11 @@ class RampTracker {
   void loadState(bytes::Reader& in);
 
  private:
+  /// How far `sighting` lies from the ramp of `estimate` (infinity when it is not that ramp).
+  double matchDistance(const FusedRamp& sighting, const FusedRamp& estimate) const;
+  /// Merges the ramps that `grown` now matches; returns the one they all became.
+  Ramp& mergeInto(Ramp& grown);
+
   double match_m_;
   int confirmations_;
   std::vector<Ramp> ramps_;
