@@ -150,6 +150,23 @@ TEST(FollowerMapper, ScanMatchingCorrectsDriftingOdometry) {
   EXPECT_NEAR(yawOf(toPose2(mapper.pose())), 0.0, 0.003);
 }
 
+// Turning in place with no return in range (the pose is the prediction): across a gap in the
+// gyro's samples (a new span) the wheels give the turn; within a span the gyro again.
+TEST(FollowerMapper, TurnsByTheWheelsAcrossAGyroGap) {
+  FollowerMapper mapper(testConfig());
+  mapper.processScan(roomScan(0.0, Pose2::Identity(), Attitude{0.0, 0.0, 0.0, 0}, Vector2(0, 0), 0.0));
+  SyncedScan blind = roomScan(0.1, makePose2(0, 0, 0.3), Attitude{0.0, 0.0, 0.0, 1}, Vector2(0, 0), 0.3);
+  std::fill(blind.scan.ranges_m.begin(), blind.scan.ranges_m.end(),
+            std::numeric_limits<float>::infinity());
+  ASSERT_TRUE(mapper.processScan(blind).no_returns);
+  EXPECT_NEAR(yawOf(toPose2(mapper.pose())), 0.3, 1e-9);
+  blind.scan.stamp_s = 0.2;
+  blind.T_odom_base = makePose2(0, 0, 0.5);  // the wheels over-read this turn
+  blind.attitude.gyro_yaw_rad = 0.25;
+  ASSERT_TRUE(mapper.processScan(blind).no_returns);
+  EXPECT_NEAR(yawOf(toPose2(mapper.pose())), 0.55, 1e-9);
+}
+
 TEST(FollowerMapper, BadScansNeitherMoveTheEstimateNorCorruptTheMap) {
   FollowerMapper mapper(testConfig());
   for (int i = 0; i < 5; ++i) {

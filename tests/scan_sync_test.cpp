@@ -141,11 +141,44 @@ TEST(GyroYawIntegrator, IntegratesTheWorldYawRateAndIgnoresOlderSamples) {
   EXPECT_NEAR(gyro.add(0.5, Vector3(0, 0, 9.0), 0.0, 0.0), 0.5, 1e-12);  // older: ignored
   // Pitched by 30 degrees, turning about the world's vertical at 0.2 rad/s: the body sees the
   // rate split between its z and x axes, and the integral is the world yaw again.
-  GyroYawIntegrator pitched;
+  GyroYawIntegrator pitched(5.0);  // samples 2 s apart are no gap here
   const double pitch = M_PI / 6;
   const Vector3 in_base(-std::sin(pitch) * 0.2, 0.0, std::cos(pitch) * 0.2);
   pitched.add(0.0, in_base, 0.0, pitch);
   EXPECT_NEAR(pitched.add(2.0, in_base, 0.0, pitch), 0.4, 1e-12);
+}
+
+// An IMU that drops out for 2 s: the turn over the gap is unknown, so nothing is counted for
+// it and a new span starts; the synchronizer gives no gyro heading between samples of two
+// spans.
+TEST(GyroYawIntegrator, AGapCountsNothingAndStartsANewSpan) {
+  GyroYawIntegrator gyro(0.5);
+  for (int i = 0; i <= 10; ++i) gyro.add(0.1 * i, Vector3(0, 0, 0.5), 0.0, 0.0);
+  EXPECT_EQ(gyro.span(), 0u);
+  EXPECT_FALSE(gyro.lastGapS());
+  EXPECT_NEAR(gyro.add(3.0, Vector3(0, 0, 9.0), 0.0, 0.0), 0.5, 1e-12);
+  EXPECT_EQ(gyro.span(), 1u);
+  ASSERT_TRUE(gyro.lastGapS());
+  EXPECT_NEAR(*gyro.lastGapS(), 2.0, 1e-12);
+  EXPECT_NEAR(gyro.add(3.4, Vector3(0, 0, 1.0), 0.0, 0.0), 0.9, 1e-12);  // 0.4 s: no gap
+  EXPECT_FALSE(gyro.lastGapS());
+  EXPECT_EQ(gyro.span(), 1u);
+
+  ScanSynchronizer sync;
+  sync.addOdometry(0.0, makePose2(0, 0, 0));
+  sync.addOdometry(4.0, makePose2(0, 0, 0));
+  sync.addAttitude(1.0, Attitude{0.0, 0.0, 0.5, 0});
+  sync.addAttitude(3.0, Attitude{0.0, 0.0, 0.5, 1});
+  sync.addAttitude(3.4, Attitude{0.0, 0.0, 0.9, 1});
+  sync.addScan(scanAt(2.0));  // in the gap
+  sync.addScan(scanAt(3.2));  // after it
+  const std::vector<SyncedScan> ready = sync.popReady();
+  ASSERT_EQ(ready.size(), 2u);
+  EXPECT_FALSE(ready[0].attitude.gyro_yaw_rad);
+  EXPECT_EQ(ready[0].attitude.gyro_span, 1u);
+  ASSERT_TRUE(ready[1].attitude.gyro_yaw_rad);
+  EXPECT_NEAR(*ready[1].attitude.gyro_yaw_rad, 0.7, 1e-12);
+  EXPECT_EQ(ready[1].attitude.gyro_span, 1u);
 }
 
 // Feeds step `i` of a drive: odometry at 100 Hz, IMU at 200 Hz (a gyro yaw on every other

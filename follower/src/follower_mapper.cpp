@@ -257,18 +257,22 @@ Pose2 FollowerMapper::integrateOdometry(const SyncedScan& input) {
     initialized_ = true;
     T_odom_base_prev_ = input.T_odom_base;
     gyro_yaw_prev_ = input.attitude.gyro_yaw_rad;
+    gyro_span_prev_ = input.attitude.gyro_span;
   }
   const Pose2 increment = T_odom_base_prev_.inverse() * input.T_odom_base;
   T_odom_base_prev_ = input.T_odom_base;
   // A gyro turns far more exactly than the wheels (no slip, no track-width error): its heading
-  // change, when there is one, replaces the wheels'.
+  // change, when there is one (no gap in the gyro's samples between the two scans), replaces
+  // the wheels'.
   double turn = yawOf(increment);
   gyro_turn_ = false;
-  if (config_.use_gyro_yaw && input.attitude.gyro_yaw_rad && gyro_yaw_prev_) {
+  if (config_.use_gyro_yaw && input.attitude.gyro_yaw_rad && gyro_yaw_prev_ &&
+      input.attitude.gyro_span == gyro_span_prev_) {
     turn = wrapAngle(*input.attitude.gyro_yaw_rad - *gyro_yaw_prev_);
     gyro_turn_ = true;
   }
   gyro_yaw_prev_ = input.attitude.gyro_yaw_rad;
+  gyro_span_prev_ = input.attitude.gyro_span;
   // Wheels measure the distance along the surface; on a slope of pitch p only cos(p) of it is
   // horizontal and -sin(p) of it is climb (REP 103: positive pitch is nose down).
   const double pitch = input.attitude.pitch_rad;

@@ -209,6 +209,11 @@ class FollowerNode {
 
   void addImu(const sensor_msgs::Imu::ConstPtr& msg) {
     sync_.addAttitude(msg->header.stamp.toSec(), attitudeFromImuMsg(*msg, gyro_yaw_));
+    if (const std::optional<double> gap = gyro_yaw_.lastGapS()) {
+      ROS_WARN("[%s] IMU gap of %.2f s before %.3f s on %s: the turn across it comes from the "
+               "wheels", config_.robot_id.c_str(), *gap, msg->header.stamp.toSec(),
+               imu_sub_.getTopic().c_str());
+    }
     processReady();
   }
 

@@ -13,7 +13,7 @@ namespace mlm::follower {
 namespace {
 
 constexpr char kMapperMagic[4] = {'M', 'L', 'F', 'M'};
-constexpr std::uint32_t kMapperFormat = 1;
+constexpr std::uint32_t kMapperFormat = 2;  // 2: the gyro span
 
 }  // namespace
 
@@ -45,6 +45,7 @@ void writeAttitude(bytes::Writer& out, const Attitude& attitude) {
   out.f64(attitude.pitch_rad);
   out.u8(attitude.gyro_yaw_rad.has_value());
   out.f64(attitude.gyro_yaw_rad.value_or(0.0));
+  out.u32(attitude.gyro_span);
 }
 
 Attitude readAttitude(bytes::Reader& in) {
@@ -54,6 +55,7 @@ Attitude readAttitude(bytes::Reader& in) {
   const bool has_gyro = bytes::readFlag(in, "has a gyro yaw");
   const double gyro = in.f64();
   if (has_gyro) attitude.gyro_yaw_rad = gyro;
+  attitude.gyro_span = in.u32();
   return attitude;
 }
 
@@ -61,14 +63,18 @@ void GyroYawIntegrator::saveState(bytes::Writer& out) const {
   out.u8(last_stamp_s_.has_value());
   out.f64(last_stamp_s_.value_or(0.0));
   out.f64(yaw_rad_);
+  out.u32(span_);
 }
 
 void GyroYawIntegrator::loadState(bytes::Reader& in) {
   const bool has_stamp = bytes::readFlag(in, "has a gyro stamp");
   const double stamp_s = in.f64();
   const double yaw_rad = bytes::readFinite(in, "the gyro yaw");
+  const std::uint32_t span = in.u32();
   last_stamp_s_ = has_stamp ? std::optional<double>(stamp_s) : std::nullopt;
   yaw_rad_ = yaw_rad;
+  span_ = span;
+  last_gap_s_.reset();
 }
 
 void ScanSynchronizer::saveState(bytes::Writer& out) const {
@@ -98,7 +104,7 @@ void ScanSynchronizer::loadState(bytes::Reader& in) {
     odometry.push_back({stamp_s, bytes::readPose<Pose2>(in, "an odometry sample")});
   }
   std::deque<AttitudeSample> attitude;
-  for (std::size_t i = bytes::readCount(in, 33, "attitude samples"); i > 0; --i) {
+  for (std::size_t i = bytes::readCount(in, 37, "attitude samples"); i > 0; --i) {
     const double stamp_s = bytes::readFinite(in, "an attitude stamp");
     attitude.push_back({stamp_s, readAttitude(in)});
   }
@@ -168,6 +174,7 @@ void FollowerMapper::saveState(bytes::Writer& out) const {
   bytes::writePose(out, T_odom_base_prev_);
   out.u8(gyro_yaw_prev_.has_value());
   out.f64(gyro_yaw_prev_.value_or(0.0));
+  out.u32(gyro_span_prev_);
   out.u8(gyro_turn_);
   bytes::writePose(out, T_map_base_);
   for (int i = 0; i < 3; ++i) out.f64(position_[i]);
@@ -200,6 +207,7 @@ void FollowerMapper::loadState(bytes::Reader& in) {
   const Pose2 T_odom_base_prev = bytes::readPose<Pose2>(in, "the last odometry pose");
   const bool has_gyro = bytes::readFlag(in, "has a gyro yaw");
   const double gyro_yaw = in.f64();
+  const std::uint32_t gyro_span = in.u32();
   const bool gyro_turn = bytes::readFlag(in, "gyro_turn");
   const Pose3 T_map_base = bytes::readPose<Pose3>(in, "the pose");
   Vector3 position;
@@ -230,6 +238,7 @@ void FollowerMapper::loadState(bytes::Reader& in) {
   initialized_ = initialized;
   T_odom_base_prev_ = T_odom_base_prev;
   gyro_yaw_prev_ = has_gyro ? std::optional<double>(gyro_yaw) : std::nullopt;
+  gyro_span_prev_ = gyro_span;
   gyro_turn_ = gyro_turn;
   T_map_base_ = T_map_base;
   position_ = position;

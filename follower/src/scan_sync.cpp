@@ -58,7 +58,11 @@ std::optional<std::string> scanShapeProblem(double angle_min_rad, double angle_m
 
 double GyroYawIntegrator::add(double stamp_s, const Vector3& angular_velocity_in_base_radps,
                               double roll_rad, double pitch_rad) {
-  if (last_stamp_s_ && stamp_s > *last_stamp_s_) {
+  last_gap_s_.reset();
+  if (last_stamp_s_ && stamp_s - *last_stamp_s_ > max_gap_s_) {
+    last_gap_s_ = stamp_s - *last_stamp_s_;
+    ++span_;
+  } else if (last_stamp_s_ && stamp_s > *last_stamp_s_) {
     // Z-Y-X Euler rates: d(yaw)/dt = (w_y sin(roll) + w_z cos(roll)) / cos(pitch).
     const double yaw_rate = (angular_velocity_in_base_radps.y() * std::sin(roll_rad) +
                              angular_velocity_in_base_radps.z() * std::cos(roll_rad)) /
@@ -91,7 +95,9 @@ std::optional<Attitude> ScanSynchronizer::attitudeAt(double stamp_s) const {
   const double w = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
   Attitude attitude{(1.0 - w) * a.attitude.roll_rad + w * b.attitude.roll_rad,
                     (1.0 - w) * a.attitude.pitch_rad + w * b.attitude.pitch_rad, std::nullopt};
-  if (a.attitude.gyro_yaw_rad && b.attitude.gyro_yaw_rad) {
+  attitude.gyro_span = b.attitude.gyro_span;
+  if (a.attitude.gyro_yaw_rad && b.attitude.gyro_yaw_rad &&
+      a.attitude.gyro_span == b.attitude.gyro_span) {
     attitude.gyro_yaw_rad = (1.0 - w) * *a.attitude.gyro_yaw_rad + w * *b.attitude.gyro_yaw_rad;
   }
   return attitude;

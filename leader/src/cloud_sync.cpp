@@ -68,7 +68,8 @@ std::optional<follower::Attitude> CloudSynchronizer::attitudeAt(double stamp_s) 
   follower::Attitude out;
   out.roll_rad = (1.0 - w) * a.roll_rad + w * b.roll_rad;
   out.pitch_rad = (1.0 - w) * a.pitch_rad + w * b.pitch_rad;
-  if (a.gyro_yaw_rad && b.gyro_yaw_rad) {
+  out.gyro_span = b.gyro_span;
+  if (a.gyro_yaw_rad && b.gyro_yaw_rad && a.gyro_span == b.gyro_span) {  // no gap between
     out.gyro_yaw_rad = (1.0 - w) * *a.gyro_yaw_rad + w * *b.gyro_yaw_rad;
   }
   return out;

@@ -17,7 +17,7 @@ namespace {
 
 constexpr std::size_t kGridBytes = 80;      // its level and the smallest grid
 constexpr std::size_t kOdometryBytes = 56;  // stamp and pose
-constexpr std::size_t kAttitudeBytes = 33;  // stamp and attitude
+constexpr std::size_t kAttitudeBytes = 37;  // stamp and attitude
 constexpr std::size_t kCloudBytes = 24;     // stamp and the two counts
 
 void writeCloud(bytes::Writer& out, const Cloud& cloud) {

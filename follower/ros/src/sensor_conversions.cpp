@@ -23,6 +23,7 @@ Attitude attitudeFromImuMsg(const sensor_msgs::Imu& msg, GyroYawIntegrator& gyro
     const auto& w = msg.angular_velocity;
     attitude.gyro_yaw_rad =
         gyro_yaw.add(msg.header.stamp.toSec(), Vector3(w.x, w.y, w.z), rpy.x(), rpy.y());
+    attitude.gyro_span = gyro_yaw.span();
   }
   return attitude;
 }

@@ -150,6 +150,7 @@ class FollowerMapper {
   bool initialized_ = false;
   Pose2 T_odom_base_prev_ = Pose2::Identity();
   std::optional<double> gyro_yaw_prev_;
+  std::uint32_t gyro_span_prev_ = 0;
   bool gyro_turn_ = false;  // the last increment turned by the gyro
   Pose3 T_map_base_ = Pose3::Identity();
   Vector3 position_ = Vector3::Zero();

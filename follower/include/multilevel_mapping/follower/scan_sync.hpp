@@ -4,6 +4,7 @@
 #include "multilevel_mapping/common/byte_io.hpp"
 #include "multilevel_mapping/common/types.hpp"
 
+#include <cstdint>
 #include <deque>
 #include <optional>
 #include <string>
@@ -28,6 +29,9 @@ struct Attitude {
   double roll_rad = 0.0;
   double pitch_rad = 0.0;
   std::optional<double> gyro_yaw_rad;
+  /// The stretch of gyro samples without a gap it belongs to (GyroYawIntegrator::span): the
+  /// heading change between two attitudes of different spans is unknown.
+  std::uint32_t gyro_span = 0;
 };
 void writeAttitude(bytes::Writer& out, const Attitude& attitude);
 Attitude readAttitude(bytes::Reader& in);
@@ -44,12 +48,20 @@ std::optional<std::string> scanShapeProblem(double angle_min_rad, double angle_m
 
 /// Integrates a gyro's heading: each sample's angular velocity (in base_link) is turned into the
 /// rate of the world-frame yaw at the sample's roll and pitch and counted over the time since
-/// the previous sample. Samples must come in time order; an older one is ignored.
+/// the previous sample. Samples must come in time order; an older one is ignored. Over a gap
+/// of more than `max_gap_s` between samples (an IMU that dropped out) the turn is unknown: it
+/// counts nothing and starts a new span, so that no heading change is taken across the gap.
 class GyroYawIntegrator {
  public:
+  explicit GyroYawIntegrator(double max_gap_s = 0.5) : max_gap_s_(max_gap_s) {}
+
   /// The integral so far [rad], for Attitude::gyro_yaw_rad.
   double add(double stamp_s, const Vector3& angular_velocity_in_base_radps, double roll_rad,
              double pitch_rad);
+  /// The gaps so far, for Attitude::gyro_span.
+  std::uint32_t span() const { return span_; }
+  /// The gap the last add() closed [s], if it was one.
+  std::optional<double> lastGapS() const { return last_gap_s_; }
 
   /// What it integrated so far, for a checkpoint: loaded, it goes on where it was. loadState
   /// throws InputError (changing nothing) when the bytes are cut short or not finite.
@@ -57,8 +69,11 @@ class GyroYawIntegrator {
   void loadState(bytes::Reader& in);
 
  private:
+  double max_gap_s_;
   std::optional<double> last_stamp_s_;
   double yaw_rad_ = 0.0;
+  std::uint32_t span_ = 0;
+  std::optional<double> last_gap_s_;
 };
 
 /// A scan with the odometry pose T_odom_base and the attitude interpolated at its stamp.
