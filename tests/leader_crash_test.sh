@@ -7,7 +7,10 @@
 # not acknowledged, and the simulator sends the frame it missed again. Against the same run
 # without crashes: every one of the leader's poses the same to the bit, its exported 2.5D map
 # the same byte for byte, the merged maps the same cell for cell, the queue empty at the end,
-# no lockstep timeout waited out, the finished run's checkpoint gone.
+# no lockstep timeout waited out, the finished run's checkpoint gone. Then a run that finds a
+# leader checkpoint it cannot use and, in the queue folder it is given (link_queue_dir), an old
+# queue: it must say so, move both aside, start empty and map as the reference, and keep the
+# queue folder it was given at the end.
 #   tests/leader_crash_test.sh <build folder>
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -15,6 +18,10 @@ source "${here}/demo_runs.sh" "$1" leader_crash_test
 
 run_demo reference - - world:=mezzanine leader:=true link:=true
 run_demo crashed /leader/leader_node "120 250" world:=mezzanine leader:=true link:=true
+mkdir -p "${work}/unusable/checkpoint_leader" "${work}/unusable_queues/leader"
+echo "not a checkpoint" > "${work}/unusable/checkpoint_leader/leader.ckpt"
+echo "7" > "${work}/unusable_queues/leader/next_seq"
+run_demo unusable - - world:=mezzanine leader:=true link:=true link_queue_dir:="${work}/unusable_queues"
 
 /usr/bin/python3 - "${work}" "${here}" <<'PY'
 import os, re, sys
@@ -46,5 +53,18 @@ log = checks.text("crashed.log")
 check("sent no acknowledgement" not in log, "no lockstep timeout waited out")
 check(runs["crashed"]["link"]["leader"]["queued_at_end"] == 0, "the leader's queue is empty at the end")
 check(not os.path.exists(f"{work}/crashed/checkpoint_leader"), "the finished run's checkpoint is removed")
+
+unusable = checks.text("unusable.log")
+check(re.search(r"leader: checkpoint unusable: \S+leader\.ckpt: ", unusable) is not None,
+      "a leader checkpoint that is not one: an error naming it")
+check(os.path.exists(f"{work}/unusable/checkpoint_leader/leader.ckpt.old") and
+      os.path.exists(f"{work}/unusable_queues/leader.old/next_seq"),
+      "  and it is moved aside, with the queue of the folder it was given")
+check(os.path.isdir(f"{work}/unusable_queues/leader"), "  the folder it was given stays at the end")
+report = checks.report("unusable")
+check(report["link"]["leader"]["queued_at_end"] == 0, "  its queue is empty at the end")
+checks.same_maps("unusable", "reference", levels, "  the run started empty: ")
+estimate_unusable = checks.lines("unusable", "leader", "estimate")
+check(estimate_unusable == estimate, f"  all {len(estimate) - 1} of the leader's poses the same to the bit")
 checks.finish()
 PY

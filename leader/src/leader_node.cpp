@@ -99,10 +99,14 @@ class LeaderNode {
     loadLeaderNodeConfig(params, ns.empty() ? "leader" : ns, config_);
     checkpoint_.configure(config_.robot_id, config_.checkpoint);
     // A resumed map needs the link queue it fed: without a folder of its own the queue lives in
-    // the checkpoint's.
-    if (checkpoint_.enabled() && config_.link.enabled && config_.link.queue_dir.empty()) {
-      config_.link.queue_dir = (std::filesystem::path(config_.checkpoint.dir) / kLinkQueueFolder).string();
-      checkpoint_.setCompanion(config_.link.queue_dir);
+    // the checkpoint's. Either goes with a checkpoint not resumed, so that an old map's packets
+    // never reach this run; only the checkpoint's own is removed with it at the end.
+    if (checkpoint_.enabled() && config_.link.enabled) {
+      const bool owned = config_.link.queue_dir.empty();
+      if (owned) {
+        config_.link.queue_dir = (std::filesystem::path(config_.checkpoint.dir) / kLinkQueueFolder).string();
+      }
+      checkpoint_.setCompanion(config_.link.queue_dir, owned);
     }
     pose_pub_ = nh_.advertise<geometry_msgs::PoseStamped>(topics::kPose, 100);
     scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>(topics::kScan, 100);

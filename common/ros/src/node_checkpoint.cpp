@@ -183,7 +183,7 @@ std::optional<double> NodeCheckpoint::write(checkpoint::Sections sections,
 void NodeCheckpoint::remove(bool keep_companion) {
   if (!enabled()) return;
   std::error_code error;
-  if (!companion_.empty() && !keep_companion) fs::remove_all(companion_, error);
+  if (!companion_.empty() && companion_owned_ && !keep_companion) fs::remove_all(companion_, error);
   fs::remove(path(), error);
   fs::remove(fs::path(config_.dir) / kJournalFile, error);
   fs::remove(config_.dir, error);  // when empty

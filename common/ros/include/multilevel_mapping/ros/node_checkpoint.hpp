@@ -35,9 +35,13 @@ class NodeCheckpoint {
   }
 
   bool enabled() const { return !config_.dir.empty(); }
-  /// A folder that belongs with the checkpoint's map (a robot's link queue kept in the
-  /// checkpoint folder): moved to <folder>.old, with a warning, when load() does not resume.
-  void setCompanion(std::string folder) { companion_ = std::move(folder); }
+  /// A folder that belongs with the checkpoint's map (a robot's link queue): moved to
+  /// <folder>.old, with a warning, when load() does not resume. `owned` (one the node made in
+  /// the checkpoint folder, not one it was given) is removed too by remove().
+  void setCompanion(std::string folder, bool owned) {
+    companion_ = std::move(folder);
+    companion_owned_ = owned;
+  }
   const checkpoint::CheckpointConfig& config() const { return config_; }
   std::string path() const;
   /// What the node's subscriptions go through (see InputJournal::wrap).
@@ -70,7 +74,7 @@ class NodeCheckpoint {
   /// last one).
   std::optional<double> write(checkpoint::Sections sections,
                               std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now());
-  /// The run is over: the checkpoint and journal go, the companion folder too unless
+  /// The run is over: the checkpoint and journal go, an owned companion folder too unless
   /// `keep_companion`, and the folder when that leaves it empty.
   void remove(bool keep_companion = false);
 
@@ -81,6 +85,7 @@ class NodeCheckpoint {
   checkpoint::CheckpointConfig config_;
   std::string file_;
   std::string companion_;
+  bool companion_owned_ = false;
   ros_journal::InputJournal journal_;
   /// Of the checkpoint last written or resumed; the journal starts with it (see InputJournal).
   std::uint64_t generation_ = 0;
