@@ -62,13 +62,15 @@ void BaseStation::updateGrid(const std::string& robot, LevelId robot_level, Occu
   if (robot_level == 0) ++entry.start_grid_version;
 }
 
-void BaseStation::addEstimate(const std::string& robot, double stamp_s,
+bool BaseStation::addEstimate(const std::string& robot, double stamp_s,
                               const Pose3& T_robotmap_base) {
   // In stamp order: over a lossy link a resent pose arrives after newer ones.
   Trajectory& estimate = robots_[robot].estimate_in_robotmap;
   const auto at = std::upper_bound(estimate.begin(), estimate.end(), stamp_s,
                                    [](double t, const StampedPose& p) { return t < p.stamp_s; });
+  if (at != estimate.begin() && std::prev(at)->stamp_s == stamp_s) return false;
   estimate.insert(at, {stamp_s, T_robotmap_base});
+  return true;
 }
 
 void BaseStation::addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base) {

@@ -379,7 +379,11 @@ class BaseStationNode {
 
   void takePose(const std::string& robot, const geometry_msgs::PoseStamped& msg) {
     const Pose3 T_robotmap_base = ros_conversions::fromPoseMsg(msg.pose);
-    station_->addEstimate(robot, msg.header.stamp.toSec(), T_robotmap_base);
+    if (!station_->addEstimate(robot, msg.header.stamp.toSec(), T_robotmap_base)) {
+      ROS_WARN_THROTTLE(10.0, "base_station: %s sent its pose at %.3f s again: the one taken first "
+                        "stays", robot.c_str(), msg.header.stamp.toSec());
+      return;
+    }
     last_sim_stamp_ = std::max(last_sim_stamp_, msg.header.stamp);
     // The robot's own position in `map`: the ramps it drives, and a check of its localization.
     const std::optional<Pose3> T_map_robotmap = station_->robotPose(robot);

@@ -76,8 +76,9 @@ class BaseStation {
   /// it starts on: the one aligned when the start pose is unknown.
   void updateGrid(const std::string& robot, LevelId robot_level, OccupancyGrid grid);
   /// A pose estimate of the robot in its own map frame; kept in stamp order (a late one is
-  /// put in its place).
-  void addEstimate(const std::string& robot, double stamp_s, const Pose3& T_robotmap_base);
+  /// put in its place). One of a stamp already held (a robot that queued it again, as after a
+  /// restart without its link bookkeeping) is dropped: returns whether it was taken.
+  bool addEstimate(const std::string& robot, double stamp_s, const Pose3& T_robotmap_base);
   void addGroundTruth(const std::string& robot, double stamp_s, const Pose3& T_map_base);
   /// The base station's own Monte Carlo estimate of the robot in `map`.
   void addLocalization(const std::string& robot, double stamp_s, const Pose3& T_map_base);
