@@ -67,7 +67,7 @@ TEST(BaseStation, ExportsMapsTrajectoriesAndAReportOfWhatWasMeasured) {
     station.addLocalization("follower", t, makePose3(Vector3(2.05 + t, 1.1, 0.0), 0, 0, 0));
   }
   // Queued again by the robot (a restart without its link bookkeeping): one pose per stamp.
-  EXPECT_FALSE(station.addEstimate("follower", 0.3, makePose3(Vector3(9.0, 0.0, 0.0), 0, 0, 0)));
+  EXPECT_FALSE(station.addEstimate("follower", 0.1 * 3, makePose3(Vector3(9.0, 0.0, 0.0), 0, 0, 0)));
   station.addTimings("follower_scan", {1.0, 2.0, 3.0});
   station.addBytesReceived("follower", 1234);
   const fs::path dir = freshDir("export");
