@@ -1,5 +1,5 @@
 // mlm_ramp_eval: the ramp detector's figures on held-out randomised worlds.
-//   mlm_ramp_eval --model FILE --first-seed S --worlds N [--views V] [--threshold T]
+//   mlm_ramp_eval --model FILE --first-seed S --worlds N [--views V] [--threshold T] [--verbose]
 // Renders worlds S .. S+N-1 as mlm_ramp_dataset does (V views each, default 16), runs the
 // detector through OpenCV (one thread) and prints one JSON object:
 //   ap50                 PASCAL VOC average precision at IoU 0.5 (all-point interpolation),
@@ -9,6 +9,11 @@
 //                        (default: the detector's 0.55)
 //   false_per_100_no_ramp  detections at T per 100 frames that show no ramp at all
 //   detect_ms_median     per 320 x 240 frame, decoding and NMS included
+//   with_lidar           the same figures for the detections the 3D LiDAR accepts (as the
+//                        leader's fusion does: an inclined walkable plane in the box): a turn
+//                        of the leader's LiDAR (config/sim.yaml) at the view, the floor under
+//                        it known; and how many detections at T it rejected (with --verbose
+//                        each, whether it was true, and why, to stderr)
 //   mlm_ramp_eval --model FILE --world NAME|FILE [--verbose]
 // Drives the world's leader route (camera and 3D LiDAR, ground-truth poses), detects every
 // camera frame, fuses each detection with that step's LiDAR turn and prints per world ramp when
@@ -25,6 +30,7 @@
 #include "multilevel_mapping/leader/ramp_detector.hpp"
 #include "multilevel_mapping/leader/ramp_fusion.hpp"
 #include "multilevel_mapping/sim/geometry2d.hpp"
+#include "multilevel_mapping/sim/lidar3d.hpp"
 #include "multilevel_mapping/sim/simulator.hpp"
 
 #include "../tests/leader_sim.hpp"
@@ -52,7 +58,7 @@ struct Options {
   int worlds = 0;
   int views = 16;
   double threshold = 0.55;
-  bool verbose = false;  ///< --world: every fusion to stderr
+  bool verbose = false;  ///< --world: every fusion, else every rejection at T, to stderr
 };
 
 Options parse(int argc, char** argv) {
@@ -153,6 +159,31 @@ std::string number(double value, const char* format = "%.3f") {
   std::snprintf(text, sizeof text, format, value);
   return text;
 }
+
+// The detection figures of one set of detections over the test frames.
+struct Figures {
+  std::vector<Scored> all;
+  int tp_at = 0, fp_at = 0, false_no_ramp = 0;
+
+  void add(const std::vector<Scored>& matched, bool no_ramp, double threshold) {
+    all.insert(all.end(), matched.begin(), matched.end());
+    for (const Scored& s : matched) {
+      if (s.score < threshold) continue;
+      if (s.outcome == 1) ++tp_at;
+      if (s.outcome == 0) ++fp_at;
+      if (no_ramp) ++false_no_ramp;
+    }
+  }
+  void print(double threshold, int positives, int no_ramp_frames, const char* indent) const {
+    std::printf("%s\"ap50\": %.4f,\n", indent, averagePrecision(all, positives));
+    std::printf("%s\"at_threshold\": {\"threshold\": %.2f, \"precision\": %.4f, \"recall\": %.4f, "
+                "\"true\": %d, \"false\": %d},\n", indent,
+                threshold, tp_at + fp_at ? static_cast<double>(tp_at) / (tp_at + fp_at) : 1.0,
+                positives ? static_cast<double>(tp_at) / positives : 0.0, tp_at, fp_at);
+    std::printf("%s\"false_per_100_no_ramp\": %.2f", indent,
+                no_ramp_frames ? 100.0 * false_no_ramp / no_ramp_frames : 0.0);
+  }
+};
 
 struct RampTally {
   std::optional<double> first_s;
@@ -293,13 +324,17 @@ int main(int argc, char** argv) {
     config.max_detections = 20;
     leader::RampDetector detector(config);
     if (!options.world.empty()) return driveEval(options, detector);
-    std::vector<Scored> all;
+    // The image's figures, and those of the detections the LiDAR accepts.
+    Figures image_only, with_lidar;
     std::vector<double> times_ms;
-    int frames = 0, no_ramp_frames = 0, false_no_ramp = 0, positives = 0, difficult = 0;
-    int tp_at = 0, fp_at = 0;
+    int frames = 0, no_ramp_frames = 0, positives = 0, difficult = 0, rejected_at = 0;
+    const sim::SimConfig sim_config;  // the leader's LiDAR of config/sim.yaml
+    std::mt19937_64 lidar_rng(options.first_seed);
+    std::vector<Eigen::Vector3f> points;
     for (int w = 0; w < options.worlds; ++w) {
       const std::uint64_t seed = options.first_seed + static_cast<std::uint64_t>(w);
-      tools::renderWorldFrames(seed, options.views, [&](const sim::CameraFrame& frame, int) {
+      tools::renderWorldScenes(seed, options.views, [&](const sim::CameraFrame& frame, int,
+                                                        const tools::FrameScene& scene) {
         const leader::RgbImageView image{frame.width, frame.height, frame.rgb.data(),
                                          frame.rgb.size()};
         const auto start = std::chrono::steady_clock::now();
@@ -307,19 +342,48 @@ int main(int argc, char** argv) {
         times_ms.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
                 .count());
-        const std::vector<Scored> matched = matchFrame(detections, frame.ramp_boxes);
-        all.insert(all.end(), matched.begin(), matched.end());
         for (const sim::RampBox& box : frame.ramp_boxes) {
           (tools::scoredBox(box) ? positives : difficult) += 1;
         }
-        for (const Scored& s : matched) {
-          if (s.score < options.threshold) continue;
-          if (s.outcome == 1) ++tp_at;
-          if (s.outcome == 0) ++fp_at;
-          if (frame.ramp_boxes.empty()) ++false_no_ramp;
-        }
         no_ramp_frames += frame.ramp_boxes.empty() ? 1 : 0;
         ++frames;
+        image_only.add(matchFrame(detections, frame.ramp_boxes), frame.ramp_boxes.empty(),
+                       options.threshold);
+        // The LiDAR's turn at the view, and the detections whose points hold a ramp.
+        const Pose3& T_world_base = scene.view.T_world_base;
+        const sim::Scan3d scan = sim::simulateScan3d(scene.caster, T_world_base, sim_config.lidar3d,
+                                                     scene.world.materials, 0.0, lidar_rng);
+        const Pose3 T_world_lidar =
+            T_world_base * Eigen::Translation3d(0, 0, sim_config.lidar3d.mount_height_m);
+        points.clear();
+        for (const Eigen::Vector3f& p : scan.points_in_lidar) {
+          points.push_back((T_world_lidar * p.cast<double>()).cast<float>());
+        }
+        const sim::CameraIntrinsics K = sim::intrinsics(tools::frameCamera(scene.view));
+        const leader::PinholeCamera camera{K.width, K.height, K.fx, K.fy, K.cx, K.cy};
+        const Pose3 T_map_optical =
+            T_world_base * sim::cameraOpticalInBase(tools::frameCamera(scene.view));
+        const leader::KnownFloors floors{T_world_base.translation().z(), {}};
+        std::vector<leader::RampDetection> accepted;
+        for (const leader::RampDetection& detection : detections) {
+          const leader::RampFusionResult fused =
+              leader::fuseRampDetection(detection, camera, T_map_optical, points, floors, {});
+          if (fused.accepted) {
+            accepted.push_back(detection);
+          } else if (detection.score >= options.threshold) {
+            ++rejected_at;
+            if (options.verbose) {
+              const std::vector<Scored> one = matchFrame({detection}, frame.ramp_boxes);
+              std::fprintf(stderr, "world %llu: %s box (%.0f %.0f %.0f %.0f) rejected: %s\n",
+                           static_cast<unsigned long long>(seed),
+                           one.at(0).outcome == 1 ? "true" : "false", detection.x_min,
+                           detection.y_min, detection.x_max, detection.y_max,
+                           fused.rejection.c_str());
+            }
+          }
+        }
+        with_lidar.add(matchFrame(accepted, frame.ramp_boxes), frame.ramp_boxes.empty(),
+                       options.threshold);
       });
     }
     std::nth_element(times_ms.begin(), times_ms.begin() + times_ms.size() / 2, times_ms.end());
@@ -327,14 +391,12 @@ int main(int argc, char** argv) {
                 options.model.c_str(), static_cast<unsigned long long>(options.first_seed),
                 static_cast<unsigned long long>(options.first_seed + options.worlds - 1), frames);
     std::printf("  \"boxes\": {\"scored\": %d, \"difficult\": %d},\n", positives, difficult);
-    std::printf("  \"ap50\": %.4f,\n", averagePrecision(all, positives));
-    std::printf("  \"at_threshold\": {\"threshold\": %.2f, \"precision\": %.4f, \"recall\": %.4f, "
-                "\"true\": %d, \"false\": %d},\n",
-                options.threshold, tp_at + fp_at ? static_cast<double>(tp_at) / (tp_at + fp_at) : 1.0,
-                positives ? static_cast<double>(tp_at) / positives : 0.0, tp_at, fp_at);
-    std::printf("  \"no_ramp_frames\": %d,\n  \"false_per_100_no_ramp\": %.2f,\n", no_ramp_frames,
-                no_ramp_frames ? 100.0 * false_no_ramp / no_ramp_frames : 0.0);
-    std::printf("  \"detect_ms_median\": %.2f\n}\n", times_ms.empty() ? 0.0 : times_ms[times_ms.size() / 2]);
+    std::printf("  \"no_ramp_frames\": %d,\n", no_ramp_frames);
+    image_only.print(options.threshold, positives, no_ramp_frames, "  ");
+    std::printf(",\n  \"detect_ms_median\": %.2f,\n", times_ms.empty() ? 0.0 : times_ms[times_ms.size() / 2]);
+    std::printf("  \"with_lidar\": {\"rejected_at_threshold\": %d,\n", rejected_at);
+    with_lidar.print(options.threshold, positives, no_ramp_frames, "    ");
+    std::printf("}\n}\n");
     return 0;
   } catch (const mlm::InputError& e) {
     std::cerr << "mlm_ramp_eval: " << e.what() << "\n";

@@ -67,10 +67,18 @@ inline sim::CameraConfig frameCamera(const sim::CameraView& view) {
   return config;
 }
 
-/// Calls `use(frame, view_index)` for `views` frames of world `seed`, each under its own
+/// What a frame was rendered from: the world, its ray caster and the view.
+struct FrameScene {
+  const sim::World& world;
+  const sim::RayCaster& caster;
+  const sim::CameraView& view;
+};
+
+/// Calls `use(frame, view_index, scene)` for `views` frames of world `seed`, each under its own
 /// domain randomisation; deterministic in seed.
-inline void renderWorldFrames(std::uint64_t seed, int views,
-                              const std::function<void(const sim::CameraFrame&, int)>& use) {
+inline void renderWorldScenes(
+    std::uint64_t seed, int views,
+    const std::function<void(const sim::CameraFrame&, int, const FrameScene&)>& use) {
   const sim::World world = sim::randomRampWorld(seed);
   const auto caster = sim::makeRayCaster(sim::buildWorldMesh(world));
   const std::vector<sim::CameraView> camera_views = sim::randomCameraViews(world, seed, views);
@@ -81,8 +89,16 @@ inline void renderWorldFrames(std::uint64_t seed, int views,
     const sim::CameraFrame frame =
         sim::renderCamera(*caster, world, camera_views[i].T_world_base,
                           frameCamera(camera_views[i]), 0.0, rng, &randomization);
-    use(frame, static_cast<int>(i));
+    use(frame, static_cast<int>(i), FrameScene{world, *caster, camera_views[i]});
   }
+}
+
+/// renderWorldScenes without the scene.
+inline void renderWorldFrames(std::uint64_t seed, int views,
+                              const std::function<void(const sim::CameraFrame&, int)>& use) {
+  renderWorldScenes(seed, views, [&](const sim::CameraFrame& frame, int view, const FrameScene&) {
+    use(frame, view);
+  });
 }
 
 }  // namespace mlm::tools
