@@ -1,7 +1,8 @@
 // RampDetector/ours: the camera's ramp detector on one 320 x 240 frame of a held-out
 // randomised world, on one thread (cv::setNumThreads(1)), split into its stages: the resize
-// to the network's input, the network alone, and the whole of detect() with decoding and NMS.
-// The bound is 8 ms median for the whole.
+// to the network's input, the network alone, and the whole of detect() with decoding and NMS,
+// the network run on the image and its mirror (the default) or once (single_pass). The
+// issue's bound is 8 ms median for the whole.
 // RampFusion/ours: one box measured with the 3D LiDAR's scan (fuseRampDetection), from a
 // ramp's foot and from its platform looking down; there a level's height within reach of the
 // points makes it look for that floor in the scan too.
@@ -55,7 +56,9 @@ void BM_RampDetectorForward(benchmark::State& state) {
 
 void BM_RampDetectorDetect(benchmark::State& state) {
   cv::setNumThreads(1);
-  leader::RampDetector detector({kModel});
+  leader::RampDetectorConfig config{kModel};
+  config.mirror_test = state.range(0) != 0;
+  leader::RampDetector detector(config);
   const sim::CameraFrame& frame = benchFrame();
   std::size_t found = 0;
   for (auto _ : state) found = detector.detect(view(frame), "bench").size();
@@ -129,5 +132,6 @@ BENCHMARK(BM_RampFusionFromFoot)->Name("RampFusion/ours/from_foot")->Unit(benchm
 BENCHMARK(BM_RampFusionFromAbove)->Name("RampFusion/ours/from_above")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RampDetectorInput)->Name("RampDetector/ours/input_320x240")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RampDetectorForward)->Name("RampDetector/ours/network")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RampDetectorDetect)->Name("RampDetector/ours/detect_320x240")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RampDetectorDetect)->Name("RampDetector/ours/detect_320x240")->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RampDetectorDetect)->Name("RampDetector/ours/detect_320x240_single_pass")->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

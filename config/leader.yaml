@@ -11,6 +11,7 @@ ramp_detector:                # the camera's ramp detector (models/ramp_detector
   score_threshold: 0.55       # detections below this centre score are dropped (chosen on validation)
   nms_iou: 0.45               # of two boxes overlapping more, the lower-scored goes
   max_detections: 8           # per image
+  mirror_test: true           # also run the mirrored image and average both (twice the time)
 ramp_match_m: 1.5             # a detection within this of a known ramp's entrance is that ramp [m]
 ramp_confirmations: 3         # detections that make a ramp new: its entrance goes out on ramp_goal
 link:                         # store-and-forward of grids and poses to the base station

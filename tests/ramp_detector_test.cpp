@@ -155,6 +155,34 @@ TEST(DecodeDetections, BoxesComeFromPeaksInImagePixels) {
   EXPECT_NEAR(found[0].score, 1.0 / (1.0 + std::exp(-2.0)), 1e-6);
 }
 
+// The mirrored input's output of the same box, put back in place, is that box again; a box the
+// mirror does not see is kept at half its probability.
+TEST(MirroredOutputAverage, PutsTheMirrorsCellsAndEdgesBackInPlace) {
+  std::vector<float> out = emptyOutput();
+  std::vector<float> mirrored = emptyOutput();
+  setCell(out, 5, 4, 2.0f, 2.0, 1.0, 3.0, 1.5);
+  setCell(mirrored, kDetectorGridWidth - 1 - 5, 4, 2.0f, 3.0, 1.0, 2.0, 1.5);
+  setCell(out, 15, 10, 3.0f, 1.0, 1.0, 1.0, 1.0);
+  const std::vector<float> average = mirroredOutputAverage(out, mirrored);
+  ASSERT_EQ(average.size(), out.size());
+  const std::vector<RampDetection> alone = decodeDetections(out.data(), 1.0, 1.0, {});
+  RampDetectorConfig low;
+  low.score_threshold = 0.3;
+  const std::vector<RampDetection> both = decodeDetections(average.data(), 1.0, 1.0, low);
+  ASSERT_EQ(alone.size(), 2u);
+  ASSERT_EQ(both.size(), 2u);
+  const RampDetection& same = both[0].x_min < 60 ? both[0] : both[1];
+  const RampDetection& half = both[0].x_min < 60 ? both[1] : both[0];
+  const RampDetection& first = alone[0].x_min < 60 ? alone[0] : alone[1];
+  EXPECT_NEAR(same.x_min, first.x_min, 1e-4);
+  EXPECT_NEAR(same.x_max, first.x_max, 1e-4);
+  EXPECT_NEAR(same.y_min, first.y_min, 1e-4);
+  EXPECT_NEAR(same.y_max, first.y_max, 1e-4);
+  EXPECT_NEAR(same.score, first.score, 1e-6);
+  // The empty output's cells hold a logit of -10 (emptyOutput): the mean with ~0.
+  EXPECT_NEAR(half.score, 0.5 * (1.0 / (1.0 + std::exp(-3.0)) + 1.0 / (1.0 + std::exp(10.0))), 1e-6);
+}
+
 TEST(DecodeDetections, SuppressesOverlapsKeepsSeparateRampsAndSurvivesNan) {
   std::vector<float> out = emptyOutput();
   setCell(out, 4, 7, 3.0f, 2.0, 2.0, 2.0, 2.0);

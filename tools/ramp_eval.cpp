@@ -1,5 +1,6 @@
 // mlm_ramp_eval: the ramp detector's figures on held-out randomised worlds.
 //   mlm_ramp_eval --model FILE --first-seed S --worlds N [--views V] [--threshold T] [--verbose]
+//                 [--single-pass]
 // Renders worlds S .. S+N-1 as mlm_ramp_dataset does (V views each, default 16), runs the
 // detector through OpenCV (one thread) and prints one JSON object:
 //   ap50                 PASCAL VOC average precision at IoU 0.5 (all-point interpolation),
@@ -8,13 +9,14 @@
 //   at_threshold         precision, recall and false detections at the operating threshold T
 //                        (default: the detector's 0.55)
 //   false_per_100_no_ramp  detections at T per 100 frames that show no ramp at all
-//   detect_ms_median     per 320 x 240 frame, decoding and NMS included
+//   detect_ms_median     per 320 x 240 frame, decoding and NMS included (the network on the
+//                        image and on its mirror, as the node does; --single-pass: once)
 //   with_lidar           the same figures for the detections the 3D LiDAR accepts (as the
 //                        leader's fusion does: an inclined walkable plane in the box): a turn
 //                        of the leader's LiDAR (config/sim.yaml) at the view, the floor under
 //                        it known; and how many detections at T it rejected (with --verbose
 //                        each, whether it was true, and why, to stderr)
-//   mlm_ramp_eval --model FILE --world NAME|FILE [--verbose]
+//   mlm_ramp_eval --model FILE --world NAME|FILE [--verbose] [--single-pass]
 // Drives the world's leader route (camera and 3D LiDAR, ground-truth poses), detects every
 // camera frame, fuses each detection with that step's LiDAR turn and prints per world ramp when
 // it was first found, in how many frames, the entrance position error of the fusions whose
@@ -58,6 +60,7 @@ struct Options {
   int worlds = 0;
   int views = 16;
   double threshold = 0.55;
+  bool mirror_test = true;  ///< RampDetectorConfig::mirror_test; --single-pass: false
   bool verbose = false;  ///< --world: every fusion, else every rejection at T, to stderr
 };
 
@@ -76,12 +79,13 @@ Options parse(int argc, char** argv) {
        {"--worlds", [&](const std::string& v) { options.worlds = std::stoi(v); }},
        {"--views", [&](const std::string& v) { options.views = std::stoi(v); }},
        {"--threshold", [&](const std::string& v) { options.threshold = std::stod(v); }}},
-      {{"--verbose", [&] { options.verbose = true; }}});
+      {{"--verbose", [&] { options.verbose = true; }},
+       {"--single-pass", [&] { options.mirror_test = false; }}});
   const bool random_worlds = have_seed && options.worlds >= 1 && options.views >= 1;
   if (options.model.empty() || (options.world.empty() && !random_worlds)) {
     throw InputError(
         "usage: mlm_ramp_eval --model FILE (--first-seed S --worlds N [--views V] | --world W) "
-        "[--threshold T]");
+        "[--threshold T] [--verbose] [--single-pass]");
   }
   return options;
 }
@@ -322,6 +326,7 @@ int main(int argc, char** argv) {
     config.model_path = options.model;
     config.score_threshold = 0.05;  // the whole precision-recall curve; T applied below
     config.max_detections = 20;
+    config.mirror_test = options.mirror_test;
     leader::RampDetector detector(config);
     if (!options.world.empty()) return driveEval(options, detector);
     // The image's figures, and those of the detections the LiDAR accepts.

@@ -8,6 +8,7 @@ void loadRampDetectorConfig(ConfigReader& reader, RampDetectorConfig& config) {
   reader.get("score_threshold", config.score_threshold);
   reader.get("nms_iou", config.nms_iou);
   reader.get("max_detections", config.max_detections);
+  reader.get("mirror_test", config.mirror_test);
   reader.rejectUnknownKeys();
 }
 

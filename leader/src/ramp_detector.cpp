@@ -165,9 +165,46 @@ std::vector<float> RampDetector::forward(const std::vector<std::uint8_t>& input)
   return std::vector<float>(begin, begin + output.total());
 }
 
+std::vector<float> mirroredOutputAverage(const std::vector<float>& output,
+                                         const std::vector<float>& mirrored) {
+  constexpr int W = kDetectorGridWidth, H = kDetectorGridHeight;
+  const auto index = [](int channel, int gy, int gx) { return (channel * H + gy) * W + gx; };
+  // The mirror's cell gx is this image's W - 1 - gx, and its left edge this image's right.
+  constexpr int kMirroredChannel[kDetectorChannels] = {0, 3, 2, 1, 4};
+  std::vector<float> average(output.size());
+  for (int c = 0; c < kDetectorChannels; ++c) {
+    for (int gy = 0; gy < H; ++gy) {
+      for (int gx = 0; gx < W; ++gx) {
+        const float a = output[index(c, gy, gx)];
+        const float b = mirrored[index(kMirroredChannel[c], gy, W - 1 - gx)];
+        if (c == 0) {  // the mean probability, as a logit again
+          const double p = 0.5 * (sigmoid(a) + sigmoid(b));
+          average[index(c, gy, gx)] = static_cast<float>(std::log(p / (1.0 - p)));
+        } else {
+          average[index(c, gy, gx)] = 0.5f * (a + b);
+        }
+      }
+    }
+  }
+  return average;
+}
+
 std::vector<RampDetection> RampDetector::detect(const RgbImageView& image,
                                                 const std::string& source) {
-  const std::vector<float> output = forward(detectorInput(image, source));
+  const std::vector<std::uint8_t> input = detectorInput(image, source);
+  std::vector<float> output = forward(input);
+  if (config_.mirror_test) {
+    std::vector<std::uint8_t> mirrored(input.size());
+    for (int y = 0; y < kDetectorInputHeight; ++y) {
+      for (int x = 0; x < kDetectorInputWidth; ++x) {
+        const std::size_t from = (static_cast<std::size_t>(y) * kDetectorInputWidth + x) * 3;
+        const std::size_t to =
+            (static_cast<std::size_t>(y) * kDetectorInputWidth + (kDetectorInputWidth - 1 - x)) * 3;
+        std::copy_n(input.begin() + from, 3, mirrored.begin() + to);
+      }
+    }
+    output = mirroredOutputAverage(output, forward(mirrored));
+  }
   return decodeDetections(output.data(), static_cast<double>(image.width) / kDetectorInputWidth,
                           static_cast<double>(image.height) / kDetectorInputHeight, config_);
 }

@@ -42,6 +42,10 @@ struct RampDetectorConfig {
   double score_threshold = 0.55;
   double nms_iou = 0.45;         ///< of two boxes overlapping more than this, the lower goes
   int max_detections = 8;        ///< per image, >= 1
+  /// Runs the network on the mirrored image too and decodes the average of the two outputs
+  /// (mirroredOutputAverage): twice the time, AP@0.5 0.823 instead of 0.795 on the validation
+  /// worlds and fewer false detections on the test worlds (models/ramp_detector.md).
+  bool mirror_test = true;
 };
 
 /// One ramp in an image. The box is continuous: pixel (u, v) covers [u, u + 1) x [v, v + 1), so
@@ -63,6 +67,12 @@ double boxIou(const RampDetection& a, const RampDetection& b);
 /// suppression and the max_detections best, best first.
 std::vector<RampDetection> decodeDetections(const float* output, double scale_x, double scale_y,
                                             const RampDetectorConfig& config);
+
+/// The mean of `output` and of `mirrored`, the output of the left-right mirrored input, put back
+/// in place (its cells mirrored, its left and right distances swapped): the centre scores
+/// averaged as probabilities (and made logits again), the log distances as they are.
+std::vector<float> mirroredOutputAverage(const std::vector<float>& output,
+                                         const std::vector<float>& mirrored);
 
 class RampDetector {
  public:
