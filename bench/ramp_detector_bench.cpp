@@ -3,16 +3,17 @@
 // to the network's input, the network alone, and the whole of detect() with decoding and NMS,
 // the network run on the image and its mirror (the default) or once (single_pass). The
 // issue's bound is 8 ms median for the whole.
-// RampFusion/ours: one box measured with the 3D LiDAR's scan (fuseRampDetection), from a
-// ramp's foot and from its platform looking down; there a level's height within reach of the
-// points makes it look for that floor in the scan too.
+// RampFusion/ours: one box (the ground truth's) measured with the 3D LiDAR's scan
+// (fuseRampDetection) in tests/ramp_scene.hpp's room, from a ramp's foot and from its platform
+// looking down; there a level's height within reach of the points makes it look for that
+// floor in the scan too.
 #include "multilevel_mapping/leader/ramp_detector.hpp"
 #include "multilevel_mapping/leader/ramp_fusion.hpp"
 #include "multilevel_mapping/sim/camera.hpp"
-#include "multilevel_mapping/sim/lidar3d.hpp"
 #include "multilevel_mapping/sim/mesh.hpp"
 #include "multilevel_mapping/sim/random_world.hpp"
-#include "multilevel_mapping/sim/world.hpp"
+
+#include "../tests/ramp_scene.hpp"
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
@@ -65,50 +66,11 @@ void BM_RampDetectorDetect(benchmark::State& state) {
   state.counters["detections"] = static_cast<double>(found);
 }
 
-// A 0.8 m platform from x = 11 and a 1.6 m wide ramp up to it from (6, 6), as in
-// ramp_fusion_test; the camera's ground-truth box and the 3D LiDAR's scan from `T_world_base`.
-struct FusionScene {
-  leader::PinholeCamera camera;
-  Pose3 T_map_optical;
-  std::vector<Eigen::Vector3f> points;
-  leader::RampDetection box;
-
-  explicit FusionScene(const Pose3& T_world_base) {
-    const sim::World world = sim::parseWorld(R"(
-name: fusion
-levels:
-  - {id: 0, height_m: 0.0, outline: [[0, 0], [16, 0], [16, 12], [0, 12]]}
-  - {id: 1, height_m: 0.8, outline: [[11, 0], [16, 0], [16, 12], [11, 12]], thickness_m: 0.8}
-ramps:
-  - {name: r, from_level: 0, to_level: 1, start: [6, 6], end: [11, 6], width_m: 1.6}
-walls:
-  - {level: 0, height_m: 3.0, points: [[0, 0], [16, 0], [16, 12], [0, 12], [0, 0]]}
-robots:
-  - {name: f, kind: follower, start: [1, 1, 0], route: [[2, 1]]}
-)", "bench");
-    const auto caster = sim::makeRayCaster(sim::buildWorldMesh(world));
-    const sim::CameraConfig camera_config;
-    const sim::CameraIntrinsics K = sim::intrinsics(camera_config);
-    camera = {K.width, K.height, K.fx, K.fy, K.cx, K.cy};
-    T_map_optical = T_world_base * sim::cameraOpticalInBase(camera_config);
-    std::mt19937_64 rng(5);
-    const sim::CameraFrame frame = sim::renderCamera(*caster, world, T_world_base, camera_config, 0.0, rng);
-    const sim::RampBox& b = frame.ramp_boxes.at(0);
-    box = {double(b.x_min), double(b.y_min), b.x_max + 1.0, b.y_max + 1.0, 0.9};
-    const sim::Lidar3dConfig lidar;
-    const sim::Scan3d scan = sim::simulateScan3d(*caster, T_world_base, lidar, world.materials, 0.0, rng);
-    const Pose3 T_world_lidar = T_world_base * Eigen::Translation3d(0, 0, lidar.mount_height_m);
-    for (const Eigen::Vector3f& p : scan.points_in_lidar) {
-      points.push_back((T_world_lidar * p.cast<double>()).cast<float>());
-    }
-  }
-};
-
-void fuse(benchmark::State& state, const FusionScene& scene, const leader::KnownFloors& floors) {
+void fuse(benchmark::State& state, const test::RampScene& scene, const leader::KnownFloors& floors) {
   bool accepted = false;
   for (auto _ : state) {
     const leader::RampFusionResult result =
-        leader::fuseRampDetection(scene.box, scene.camera, scene.T_map_optical, scene.points, floors, {});
+        leader::fuseRampDetection(scene.rampBox(), scene.camera, scene.T_map_optical, scene.points, floors, {});
     accepted = result.accepted;
     benchmark::DoNotOptimize(result.ramp.foot);
   }
@@ -117,12 +79,12 @@ void fuse(benchmark::State& state, const FusionScene& scene, const leader::Known
 }
 
 void BM_RampFusionFromFoot(benchmark::State& state) {
-  static const FusionScene scene(makePose3(Vector3(2.0, 6.2, 0.0), 0, 0, 0.05));
+  static const test::RampScene scene(makePose3(Vector3(2.0, 6.2, 0.0), 0, 0, 0.05));
   fuse(state, scene, {0.0, {0.8}});
 }
 
 void BM_RampFusionFromAbove(benchmark::State& state) {
-  static const FusionScene scene(makePose3(Vector3(13.0, 6.0, 0.8), 0, 0, M_PI));
+  static const test::RampScene scene(makePose3(Vector3(13.0, 6.0, 0.8), 0, 0, M_PI));
   fuse(state, scene, {0.8, {0.0, 0.4}});
 }
 

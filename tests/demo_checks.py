@@ -53,6 +53,16 @@ class DemoChecks:
         print("      " + "\n      ".join(found))
         return self.check(len(found) == times, what)
 
+    def moved_aside(self, run, robot, checkpoint, queue, queue_what):
+        """The run found `checkpoint` (a path in the work folder) unusable: named in an error,
+        moved to .old, and the link queue folder `queue` to .old beside it."""
+        name = re.escape(os.path.basename(checkpoint))
+        self.check(re.search(rf"{robot}: checkpoint unusable: \S+{name}: ", self.text(f"{run}.log")) is not None,
+                   f"a {robot} checkpoint that is not one: an error naming it")
+        self.check(os.path.exists(f"{self.work}/{checkpoint}.old") and
+                   os.path.exists(f"{self.work}/{queue}.old/next_seq"),
+                   f"  and it is moved aside, with {queue_what}")
+
     def finish(self):
         print("1 passed, 0 failed" if self.ok else "0 passed, 1 failed")
         sys.exit(0 if self.ok else 1)

@@ -66,12 +66,8 @@ explore_estimate = checks.lines("explore_reference", "follower", "estimate")
 check(checks.lines("explore_crashed", "follower", "estimate") == explore_estimate,
       f"  all {len(explore_estimate) - 1} poses the same to the bit: it drove the same way")
 
-unusable = checks.text("unusable.log")
-check(re.search(r"follower: checkpoint unusable: \S+follower\.ckpt: ", unusable) is not None,
-      "a follower checkpoint that is not one: an error naming it")
-check(os.path.exists(f"{work}/unusable/checkpoint_follower/follower.ckpt.old") and
-      os.path.exists(f"{work}/unusable/checkpoint_follower/link_queue.old/next_seq"),
-      "  and it is moved aside, with the link queue beside it")
+checks.moved_aside("unusable", "follower", "unusable/checkpoint_follower/follower.ckpt",
+                   "unusable/checkpoint_follower/link_queue", "the link queue beside it")
 checks.report("unusable")
 checks.same_maps("unusable", "reference", reference["levels_visited"], "  the run started empty: ")
 checks.finish()

@@ -54,12 +54,8 @@ check("sent no acknowledgement" not in log, "no lockstep timeout waited out")
 check(runs["crashed"]["link"]["leader"]["queued_at_end"] == 0, "the leader's queue is empty at the end")
 check(not os.path.exists(f"{work}/crashed/checkpoint_leader"), "the finished run's checkpoint is removed")
 
-unusable = checks.text("unusable.log")
-check(re.search(r"leader: checkpoint unusable: \S+leader\.ckpt: ", unusable) is not None,
-      "a leader checkpoint that is not one: an error naming it")
-check(os.path.exists(f"{work}/unusable/checkpoint_leader/leader.ckpt.old") and
-      os.path.exists(f"{work}/unusable_queues/leader.old/next_seq"),
-      "  and it is moved aside, with the queue of the folder it was given")
+checks.moved_aside("unusable", "leader", "unusable/checkpoint_leader/leader.ckpt",
+                   "unusable_queues/leader", "the queue of the folder it was given")
 check(os.path.isdir(f"{work}/unusable_queues/leader"), "  the folder it was given stays at the end")
 report = checks.report("unusable")
 check(report["link"]["leader"]["queued_at_end"] == 0, "  its queue is empty at the end")
