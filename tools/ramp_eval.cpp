@@ -18,7 +18,8 @@
 //                        each, whether it was true, and why, to stderr)
 //   mlm_ramp_eval --model FILE --world NAME|FILE [--verbose] [--single-pass]
 // Drives the world's leader route (camera and 3D LiDAR, ground-truth poses), detects every
-// camera frame, fuses each detection with that step's LiDAR turn and prints per world ramp when
+// camera frame, fuses each detection with the LiDAR turns of the last 0.35 s up to it (as the
+// node does) and prints per world ramp when
 // it was first found, in how many frames, the entrance position error of the fusions whose
 // entrance lies on a floor the leader knows (the one under it or one it has stood on), against
 // the world's ramp end there (the lower end's centre; the upper one's for a ramp seen from its
@@ -46,6 +47,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <deque>
 #include <set>
 #include <string>
 
@@ -210,16 +212,21 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
   std::vector<RampTally> tallies(world.ramps.size());
   int camera_frames = 0, detections = 0, rejected = 0, unmatched = 0, scored_boxes = 0, found_boxes = 0;
   std::vector<Eigen::Vector3f> points;
+  std::deque<std::pair<double, std::vector<Eigen::Vector3f>>> turns;  // stamp, points in map
   leader::RampTracker tracker;
   std::set<double> visited_heights;
   while (!simulator.done()) {
     const sim::RobotFrame frame = simulator.step().front();
-    if (frame.scan3d) {
-      points.clear();
+    if (frame.scan3d) {  // the node's: the turns of the last 0.35 s (kFusionWindowS) and this
+      std::vector<Eigen::Vector3f> turn;
       const Pose3 T_world_lidar = frame.T_world_base * T_base_lidar;
       for (const Eigen::Vector3f& p : frame.scan3d->points_in_lidar) {
-        points.push_back((T_world_lidar * p.cast<double>()).cast<float>());
+        turn.push_back((T_world_lidar * p.cast<double>()).cast<float>());
       }
+      turns.push_back({frame.stamp_s, std::move(turn)});
+      while (turns.front().first < frame.stamp_s - 0.35 - 1e-6) turns.pop_front();
+      points.clear();
+      for (const auto& [stamp_s, t] : turns) points.insert(points.end(), t.begin(), t.end());
     }
     if (!frame.camera) continue;
     ++camera_frames;
