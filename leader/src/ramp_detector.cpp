@@ -168,6 +168,12 @@ std::vector<float> RampDetector::forward(const std::vector<std::uint8_t>& input)
 std::vector<float> mirroredOutputAverage(const std::vector<float>& output,
                                          const std::vector<float>& mirrored) {
   constexpr int W = kDetectorGridWidth, H = kDetectorGridHeight;
+  constexpr std::size_t kSize = static_cast<std::size_t>(kDetectorChannels) * H * W;
+  if (output.size() != kSize || mirrored.size() != kSize) {
+    throw InputError("mirroredOutputAverage: outputs of " + std::to_string(output.size()) +
+                     " and " + std::to_string(mirrored.size()) + " floats, not " +
+                     std::to_string(kSize));
+  }
   const auto index = [](int channel, int gy, int gx) { return (channel * H + gy) * W + gx; };
   // The mirror's cell gx is this image's W - 1 - gx, and its left edge this image's right.
   constexpr int kMirroredChannel[kDetectorChannels] = {0, 3, 2, 1, 4};

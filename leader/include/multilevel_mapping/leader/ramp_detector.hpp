@@ -70,7 +70,8 @@ std::vector<RampDetection> decodeDetections(const float* output, double scale_x,
 
 /// The mean of `output` and of `mirrored`, the output of the left-right mirrored input, put back
 /// in place (its cells mirrored, its left and right distances swapped): the centre scores
-/// averaged as probabilities (and made logits again), the log distances as they are.
+/// averaged as probabilities (and made logits again), the log distances as they are. Throws
+/// InputError when either is not kDetectorChannels x kDetectorGridHeight x kDetectorGridWidth.
 std::vector<float> mirroredOutputAverage(const std::vector<float>& output,
                                          const std::vector<float>& mirrored);
 
