@@ -191,6 +191,16 @@ struct Figures {
   }
 };
 
+// A LiDAR turn's points in the world frame.
+std::vector<Eigen::Vector3f> turnInWorld(const sim::Scan3d& scan, const Pose3& T_world_lidar) {
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(scan.points_in_lidar.size());
+  for (const Eigen::Vector3f& p : scan.points_in_lidar) {
+    points.push_back((T_world_lidar * p.cast<double>()).cast<float>());
+  }
+  return points;
+}
+
 struct RampTally {
   std::optional<double> first_s;
   std::optional<double> confirmed_s;  ///< when the tracker made it new (its goal went out)
@@ -217,14 +227,9 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
   std::set<double> visited_heights;
   while (!simulator.done()) {
     const sim::RobotFrame frame = simulator.step().front();
-    if (frame.scan3d) {  // the node's: the turns of the last 0.35 s (kFusionWindowS) and this
-      std::vector<Eigen::Vector3f> turn;
-      const Pose3 T_world_lidar = frame.T_world_base * T_base_lidar;
-      for (const Eigen::Vector3f& p : frame.scan3d->points_in_lidar) {
-        turn.push_back((T_world_lidar * p.cast<double>()).cast<float>());
-      }
-      turns.push_back({frame.stamp_s, std::move(turn)});
-      while (turns.front().first < frame.stamp_s - 0.35 - 1e-6) turns.pop_front();
+    if (frame.scan3d) {  // the node's: the turns of the last kRampFusionWindowS and this one
+      turns.push_back({frame.stamp_s, turnInWorld(*frame.scan3d, frame.T_world_base * T_base_lidar)});
+      while (turns.front().first < frame.stamp_s - leader::kRampFusionWindowS - 1e-6) turns.pop_front();
       points.clear();
       for (const auto& [stamp_s, t] : turns) points.insert(points.end(), t.begin(), t.end());
     }
@@ -342,7 +347,6 @@ int main(int argc, char** argv) {
     int frames = 0, no_ramp_frames = 0, positives = 0, difficult = 0, rejected_at = 0;
     const sim::SimConfig sim_config;  // the leader's LiDAR of config/sim.yaml
     std::mt19937_64 lidar_rng(options.first_seed);
-    std::vector<Eigen::Vector3f> points;
     for (int w = 0; w < options.worlds; ++w) {
       const std::uint64_t seed = options.first_seed + static_cast<std::uint64_t>(w);
       tools::renderWorldScenes(seed, options.views, [&](const sim::CameraFrame& frame, int,
@@ -365,16 +369,12 @@ int main(int argc, char** argv) {
         const Pose3& T_world_base = scene.view.T_world_base;
         const sim::Scan3d scan = sim::simulateScan3d(scene.caster, T_world_base, sim_config.lidar3d,
                                                      scene.world.materials, 0.0, lidar_rng);
-        const Pose3 T_world_lidar =
-            T_world_base * Eigen::Translation3d(0, 0, sim_config.lidar3d.mount_height_m);
-        points.clear();
-        for (const Eigen::Vector3f& p : scan.points_in_lidar) {
-          points.push_back((T_world_lidar * p.cast<double>()).cast<float>());
-        }
-        const sim::CameraIntrinsics K = sim::intrinsics(tools::frameCamera(scene.view));
+        const std::vector<Eigen::Vector3f> points = turnInWorld(
+            scan, T_world_base * Eigen::Translation3d(0, 0, sim_config.lidar3d.mount_height_m));
+        const sim::CameraConfig camera_config = tools::frameCamera(scene.view);
+        const sim::CameraIntrinsics K = sim::intrinsics(camera_config);
         const leader::PinholeCamera camera{K.width, K.height, K.fx, K.fy, K.cx, K.cy};
-        const Pose3 T_map_optical =
-            T_world_base * sim::cameraOpticalInBase(tools::frameCamera(scene.view));
+        const Pose3 T_map_optical = T_world_base * sim::cameraOpticalInBase(camera_config);
         const leader::KnownFloors floors{T_world_base.translation().z(), {}};
         std::vector<leader::RampDetection> accepted;
         for (const leader::RampDetection& detection : detections) {

@@ -418,15 +418,13 @@ class LeaderNode {
         floors.levels.push_back(level.height_m);
       }
     }
-    // The points of the turns from kFusionWindowS before the image to the nearest after it: a
-    // moving LiDAR's rings cross a ramp in other places each turn, and one turn alone often
-    // spans too little of its slope.
+    // The points of the turns from kRampFusionWindowS before the image to the nearest after it.
     Points points;
     if (unmeasured.empty() && !found.empty()) {
       const double stamp = image.header.stamp.toSec();
       const double last = std::max(stamp, cloud->stamp_s);
       for (const RecentCloud& recent : recent_clouds_) {
-        if (recent.stamp_s < stamp - kFusionWindowS || recent.stamp_s > last + 1e-6) continue;
+        if (recent.stamp_s < stamp - kRampFusionWindowS || recent.stamp_s > last + 1e-6) continue;
         points.insert(points.end(), recent.points_in_map.begin(), recent.points_in_map.end());
       }
     }
@@ -772,8 +770,6 @@ class LeaderNode {
 
   static constexpr std::size_t kMaxPendingImages = 8;
   static constexpr double kMaxImageCloudGapS = 0.15;
-  /// The turns this long before an image (up to the one nearest it) measure its ramps together.
-  static constexpr double kFusionWindowS = 0.35;
   static constexpr double kLevelPitchRad = 2.0 * M_PI / 180.0;  // flatter: standing on a floor
 
   ros::NodeHandle nh_;

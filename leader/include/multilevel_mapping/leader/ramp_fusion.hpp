@@ -48,6 +48,11 @@ struct RampFusionConfig {
   std::uint64_t seed = 1;            ///< of RANSAC's draws
 };
 
+/// A box is measured with the points of the LiDAR turns this long before its image, up to the
+/// turn nearest it: a moving LiDAR's rings cross a ramp in other places each turn, and one turn
+/// alone often spans too little of its slope [s].
+constexpr double kRampFusionWindowS = 0.35;
+
 /// A ramp found by the camera and measured by the LiDAR, in the map frame.
 struct FusedRamp {
   Vector3 normal{0, 0, 1};      ///< unit, up
