@@ -25,9 +25,11 @@
 // the world's ramp end there (the lower end's centre; the upper one's for a ramp seen from its
 // top), and the slope error;
 // and how many fusions matched no ramp, how many boxes the LiDAR rejected, and the detector's
-// recall of the route's scored boxes; with the leader's RampTracker (3 sightings), when each
-// ramp's goal went out and the error of the entrance it carried (goal_sent_s, goal_error_m), and
-// how many ramps the tracker holds (tracked_ramps: more than the world's are false or split).
+// recall of the route's scored boxes; with the leader's RampTracker (3 sightings; it is given
+// every fusion, as in the node), when each ramp's goal went out and the error of the entrance it
+// carried (goal_sent_s, goal_error_m), how many goals went out for fusions that match no ramp
+// (goals_matching_no_ramp) and how many ramps the tracker holds (tracked_ramps: more than the
+// world's are false or split). --verbose prints every fusion.
 // Exit 1 on bad input (a missing or broken model included).
 #include "multilevel_mapping/common/errors.hpp"
 #include "multilevel_mapping/leader/ramp_detector.hpp"
@@ -220,7 +222,8 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
   const Pose3 T_base_optical = sim::cameraOpticalInBase(sim_config.camera);
   const Pose3 T_base_lidar(Eigen::Translation3d(0, 0, sim_config.lidar3d.mount_height_m));
   std::vector<RampTally> tallies(world.ramps.size());
-  int camera_frames = 0, detections = 0, rejected = 0, unmatched = 0, scored_boxes = 0, found_boxes = 0;
+  int camera_frames = 0, detections = 0, rejected = 0, unmatched = 0, false_goals = 0;
+  int scored_boxes = 0, found_boxes = 0;
   std::vector<Eigen::Vector3f> points;
   std::deque<std::pair<double, std::vector<Eigen::Vector3f>>> turns;  // stamp, points in map
   leader::RampTracker tracker;
@@ -268,8 +271,19 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
           match = static_cast<int>(r);
         }
       }
-      if (match < 0) {
+      if (match < 0) {  // the node tracks it as any other: a goal may go out for it
         ++unmatched;
+        const leader::RampTracker::Update update = tracker.add(fused.ramp);
+        false_goals += update.confirmed_now;
+        if (options.verbose) {
+          const Vector3 at = frame.T_world_base.translation();
+          std::fprintf(stderr, "%.1f s at (%.2f %.2f %.2f): matches no ramp: foot (%.2f %.2f %.2f) top "
+                       "(%.2f %.2f %.2f), slope %.2f deg, %.2f m wide, %d points, track %d%s\n",
+                       frame.stamp_s, at.x(), at.y(), at.z(), fused.ramp.foot.x(), fused.ramp.foot.y(),
+                       fused.ramp.foot.z(), fused.ramp.top.x(), fused.ramp.top.y(), fused.ramp.top.z(),
+                       fused.ramp.slope_rad * 180.0 / M_PI, fused.ramp.width_m, fused.ramp.inliers,
+                       update.id, update.confirmed_now ? " (confirmed)" : "");
+        }
         continue;
       }
       const sim::RampSpec& ramp = world.ramps[match];
@@ -309,9 +323,10 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
   std::printf("{\n  \"model\": \"%s\",\n  \"world\": \"%s\",\n  \"camera_frames\": %d,\n",
               options.model.c_str(), world.name.c_str(), camera_frames);
   std::printf("  \"detector_recall\": %s,\n  \"detections\": %d,\n  \"rejected_by_lidar\": %d,\n"
-              "  \"fused_matching_no_ramp\": %d,\n  \"tracked_ramps\": %zu,\n  \"ramps\": {\n",
+              "  \"fused_matching_no_ramp\": %d,\n  \"goals_matching_no_ramp\": %d,\n"
+              "  \"tracked_ramps\": %zu,\n  \"ramps\": {\n",
               number(scored_boxes ? static_cast<double>(found_boxes) / scored_boxes : NAN).c_str(),
-              detections, rejected, unmatched, tracker.distinctRamps());
+              detections, rejected, unmatched, false_goals, tracker.distinctRamps());
   for (std::size_t r = 0; r < world.ramps.size(); ++r) {
     const RampTally& t = tallies[r];
     std::printf("    \"%s\": {\"first_found_s\": %s, \"goal_sent_s\": %s, \"goal_error_m\": %s, "
