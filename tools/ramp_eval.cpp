@@ -263,6 +263,8 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
         ++rejected;
         continue;
       }
+      // The node tracks every accepted fusion, on a ramp or not: a goal may go out for either.
+      const leader::RampTracker::Update update = tracker.add(fused.ramp);
       const Vector2 middle = 0.5 * (fused.ramp.foot + fused.ramp.top).head<2>();
       int match = -1;
       for (std::size_t r = 0; r < world.ramps.size(); ++r) {
@@ -271,9 +273,8 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
           match = static_cast<int>(r);
         }
       }
-      if (match < 0) {  // the node tracks it as any other: a goal may go out for it
+      if (match < 0) {
         ++unmatched;
-        const leader::RampTracker::Update update = tracker.add(fused.ramp);
         false_goals += update.confirmed_now;
         if (options.verbose) {
           const Vector3 at = frame.T_world_base.translation();
@@ -301,7 +302,6 @@ int driveEval(const Options& options, leader::RampDetector& detector) {
       if (fused.ramp.entranceOnFloor()) {
         tally.entrance_error_m.push_back((fused.ramp.entrance().translation() - entrance).norm());
       }
-      const leader::RampTracker::Update update = tracker.add(fused.ramp);
       if (update.confirmed_now && !tally.confirmed_s) {
         tally.confirmed_s = frame.stamp_s;
         tally.goal_error_m = (update.entrance.translation() - entrance).norm();
