@@ -8,7 +8,7 @@ max_cloud_points: 300000      # larger clouds are cut to this, with a warning (1
 mapper: {}
 ramp_detector:                # the camera's ramp detector (models/ramp_detector.md)
   model: ""                   # ONNX file; leader.launch sets models/ramp_detector.onnx; "": off
-  score_threshold: 0.55       # detections below this centre score are dropped (chosen on validation)
+  score_threshold: 0.6        # detections below this centre score are dropped (chosen on validation)
   nms_iou: 0.45               # of two boxes overlapping more, the lower-scored goes
   max_detections: 8           # per image
   mirror_test: true           # also run the mirrored image and average both (twice the time)

@@ -277,7 +277,7 @@ def main():
     parser.add_argument('--train', required=True)
     parser.add_argument('--val', required=True)
     parser.add_argument('--out', required=True)
-    parser.add_argument('--epochs', type=int, default=22)
+    parser.add_argument('--epochs', type=int, default=14)
     parser.add_argument('--batch', type=int, default=32)
     parser.add_argument('--lr', type=float, default=3e-3)
     parser.add_argument('--width', type=int, default=64)

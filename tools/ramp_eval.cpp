@@ -7,7 +7,7 @@
 //                        over the scored boxes; "difficult" boxes (ramp_frames.hpp) are
 //                        neither misses nor false detections
 //   at_threshold         precision, recall and false detections at the operating threshold T
-//                        (default: the detector's 0.55)
+//                        (default: the detector's, RampDetectorConfig::score_threshold)
 //   false_per_100_no_ramp  detections at T per 100 frames that show no ramp at all
 //   detect_ms_median     per 320 x 240 frame, decoding and NMS included (the network on the
 //                        image and on its mirror, as the node does; --single-pass: once)
@@ -63,7 +63,7 @@ struct Options {
   std::uint64_t first_seed = 0;
   int worlds = 0;
   int views = 16;
-  double threshold = 0.55;
+  double threshold = leader::RampDetectorConfig{}.score_threshold;  // the node's default
   bool mirror_test = true;  ///< RampDetectorConfig::mirror_test; --single-pass: false
   bool verbose = false;  ///< --world: every fusion, else every rejection at T, to stderr
 };

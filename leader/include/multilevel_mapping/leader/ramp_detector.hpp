@@ -37,9 +37,10 @@ std::vector<std::uint8_t> detectorInput(const RgbImageView& image, const std::st
 
 struct RampDetectorConfig {
   std::string model_path;        ///< the ONNX file (models/ramp_detector.onnx)
-  /// A centre score below this is no detection, in (0, 1). 0.55 holds false detections to 0.25
-  /// per 100 ramp-free frames of the validation worlds (models/ramp_detector.md).
-  double score_threshold = 0.55;
+  /// A centre score below this is no detection, in (0, 1). 0.6 is the lowest (in steps of 0.05)
+  /// that holds false detections to at most 1 per 100 ramp-free frames of the validation worlds
+  /// with the mirror (0.51; models/ramp_detector.md).
+  double score_threshold = 0.6;
   double nms_iou = 0.45;         ///< of two boxes overlapping more than this, the lower goes
   int max_detections = 8;        ///< per image, >= 1
   /// Runs the network on the mirrored image too and decodes the average of the two outputs
